@@ -1,0 +1,43 @@
+use std::path::Path;
+
+use anyhow::Context;
+
+use digitus::physics::{TargetCurves, calibrate};
+use digitus::scenario::Phalanx;
+
+use super::{Failure, write_atomic};
+
+pub(crate) fn run(path: &Path, target: &Path, out: Option<&Path>, restarts: usize) -> Result<(), Failure> {
+    let s = digitus::scenario::load_file(path)?;
+    let text = std::fs::read_to_string(target)
+        .with_context(|| format!("{}: cannot read", target.display()))
+        .map_err(Failure::Input)?;
+    let curves = TargetCurves::from_csv(&text, &target.display().to_string()).map_err(|e| Failure::Input(e.into()))?;
+    let report = calibrate(&s, &curves, restarts).map_err(|e| Failure::Other(e.into()))?;
+    for p in Phalanx::ALL {
+        println!(
+            "{:>8}: RMS {:.3}°, largest {:.3}° from the target",
+            p.name(),
+            report.rms_deg[p.index()],
+            report.max_deg[p.index()]
+        );
+    }
+    let fitted = toml::to_string_pretty(&report.scenario).context("serialising the scenario").map_err(Failure::Other)?;
+    match out {
+        Some(o) => {
+            write_atomic(o, fitted.as_bytes()).map_err(Failure::Other)?;
+            println!("wrote {}", o.display());
+        }
+        None => {
+            let doc: toml::Value = toml::from_str(&fitted).expect("own output parses");
+            for section in ["joints", "actuator", "antagonist"] {
+                if let Some(v) = doc.get(section) {
+                    let mut t = toml::Table::new();
+                    t.insert(section.into(), v.clone());
+                    println!("{}", toml::to_string_pretty(&t).expect("table"));
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,96 @@
+//! Argument parsing and the commands. Bad input exits with code 2 and a message naming the
+//! file, the place and what was expected.
+
+mod calibrate;
+mod truth;
+mod validate;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "digitus", version, about = "Validate vision-based joint-angle measurement of an underactuated finger against simulated truth")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one sweep and print the true joint angles and inclinations per pose.
+    Truth {
+        scenario: PathBuf,
+        /// Seed of the run (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check a scenario file: exit 0 if valid, 2 if not.
+    Validate { scenario: PathBuf },
+    /// Fit the tendon and spring parameters to target curves.
+    Calibrate {
+        scenario: PathBuf,
+        /// CSV with columns motor_deg,proximal_deg,medial_deg,distal_deg.
+        #[arg(long)]
+        target: PathBuf,
+        /// Write the calibrated scenario here (TOML) instead of only printing the values.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Random restarts around the scenario's values.
+        #[arg(long, default_value_t = 8)]
+        restarts: usize,
+    },
+}
+
+/// An error that has been reported and maps to an exit code.
+pub(crate) enum Failure {
+    /// Bad input (exit 2).
+    Input(anyhow::Error),
+    /// Anything else (exit 1).
+    Other(anyhow::Error),
+}
+
+impl From<digitus::scenario::ScenarioError> for Failure {
+    fn from(e: digitus::scenario::ScenarioError) -> Self {
+        Failure::Input(e.into())
+    }
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Truth { scenario, seed, json } => truth::run(&scenario, seed, json),
+        Command::Validate { scenario } => validate::run(&scenario),
+        Command::Calibrate { scenario, target, out, restarts } => calibrate::run(&scenario, &target, out.as_deref(), restarts),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
+pub(crate) fn write_atomic(path: &std::path::Path, contents: &[u8]) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        path.file_name().and_then(|n| n.to_str()).unwrap_or("out"),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,10 @@
+//! digitus: a simulation-backed validation harness for the vision-based measurement of the
+//! joint angles of an underactuated, tendon-driven finger (Cosenza et al., 2022).
+//!
+//! Data flows one way: [`scenario`] → [`physics`] → instrument → reconstruct → score → report.
+//! The library never prints; the `digitus` binary (`src/main.rs`, `src/cli/`) does.
+
+pub mod paper;
+pub mod physics;
+pub mod rng;
+pub mod scenario;

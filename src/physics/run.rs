@@ -1,0 +1,92 @@
+//! Run-to-run variation: what makes two acquisition runs of the same finger differ.
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::rng;
+use crate::scenario::Scenario;
+
+use super::mechanism::Mechanism;
+
+/// The conditions of one physical sweep, drawn once per run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConditions {
+    /// Multiplier of each hinge's nominal friction.
+    pub friction_scale: [f64; 3],
+    /// Tendon length offset (positive = slack), m.
+    pub tendon_slack: f64,
+    /// Shaft positioning error of each pose, rad (servo error plus encoder quantisation).
+    pub motor_errors: Vec<f64>,
+    /// Extra point mass on each phalanx (an inclinometer, say), kg, and its distance from the
+    /// phalanx's proximal hinge along the axis, m.
+    pub added_masses: [(f64, f64); 3],
+}
+
+impl RunConditions {
+    /// The nominal finger: no variation, no extra mass.
+    pub fn nominal(n_poses: usize) -> Self {
+        RunConditions {
+            friction_scale: [1.0; 3],
+            tendon_slack: 0.0,
+            motor_errors: vec![0.0; n_poses],
+            added_masses: [(0.0, 0.0); 3],
+        }
+    }
+
+    /// Draws the conditions of the run named `run` (for example `laser`) from the scenario's
+    /// variation, on the stream keyed by the seed and that name alone.
+    pub fn draw(s: &Scenario, seed: u64, run: &str) -> Self {
+        let v = &s.variation;
+        let n = s.sweep.motor_angles_deg().len();
+        let mut r = rng::stream(seed, &format!("physics/{run}"), 0);
+        let friction_scale = std::array::from_fn(|_| {
+            if v.friction_spread > 0.0 {
+                // Log-normal with unit median and the given relative spread.
+                let z: f64 = Normal::new(0.0, v.friction_spread.ln_1p()).unwrap().sample(&mut r);
+                z.exp()
+            } else {
+                1.0
+            }
+        });
+        let tendon_slack = if v.tendon_slack_mm > 0.0 {
+            Normal::new(0.0, v.tendon_slack_mm * 1e-3).unwrap().sample(&mut r)
+        } else {
+            0.0
+        };
+        let res = if v.encoder_pulses_per_rev > 0 {
+            std::f64::consts::TAU / v.encoder_pulses_per_rev as f64
+        } else {
+            0.0
+        };
+        let servo = Normal::new(0.0, v.servo_error_deg.to_radians()).unwrap();
+        let motor_errors = (0..n)
+            .map(|_| {
+                let quant = if res > 0.0 { r.random_range(-0.5..0.5) * res } else { 0.0 };
+                let e = if v.servo_error_deg > 0.0 { servo.sample(&mut r) } else { 0.0 };
+                quant + e
+            })
+            .collect();
+        RunConditions {
+            friction_scale,
+            tendon_slack,
+            motor_errors,
+            added_masses: [(0.0, 0.0); 3],
+        }
+    }
+
+    /// The mechanism of this run.
+    pub fn apply(&self, m: &Mechanism) -> Mechanism {
+        let mut out = m.clone();
+        for i in 0..3 {
+            out.joints[i].friction *= self.friction_scale[i];
+            let (extra, at) = self.added_masses[i];
+            if extra > 0.0 {
+                let total = out.masses[i] + extra;
+                out.com[i] = (out.masses[i] * out.com[i] + extra * at) / total;
+                out.masses[i] = total;
+            }
+        }
+        out.pretension -= self.tendon_slack;
+        out
+    }
+}

@@ -1,0 +1,98 @@
+//! The quasi-static sweep: ramp the motor shaft from pose to pose, then hold it until the
+//! finger stops moving, and record the settled state.
+
+use crate::scenario::Scenario;
+
+use super::error::PhysicsError;
+use super::mechanism::Mechanism;
+use super::run::RunConditions;
+use super::truth::{TruthPose, TruthSweep};
+use super::world::FingerWorld;
+
+/// Simulates one acquisition run of the scenario's sweep under `run`'s conditions.
+pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, PhysicsError> {
+    let nominal = Mechanism::from_scenario(s);
+    let mech = run.apply(&nominal);
+    let dt = s.physics.timestep_ms * 1e-3;
+    let mut fw = FingerWorld::new(&mech, dt)?;
+    let settings = &s.physics;
+    let ramp_rate = settings.ramp_deg_per_s.to_radians();
+    let tol = settings.settle_speed_deg_per_s.to_radians();
+
+    let commanded: Vec<f64> = s.sweep.motor_angles_deg().iter().map(|d| d.to_radians()).collect();
+    let mut poses = Vec::with_capacity(commanded.len());
+    let mut closing = Vec::with_capacity(commanded.len());
+    let mut motor = commanded.first().copied().unwrap_or(0.0) + run.motor_errors.first().copied().unwrap_or(0.0);
+    // Settle at the first pose without a ramp, from the open finger.
+    let mut previous_target = motor;
+    for (k, &target_nominal) in commanded.iter().enumerate() {
+        let target = target_nominal + run.motor_errors.get(k).copied().unwrap_or(0.0);
+        closing.push(k == 0 || target_nominal >= commanded[k - 1]);
+        // Ramp at the configured rate.
+        let distance = target - previous_target;
+        let ramp_steps = (distance.abs() / (ramp_rate * dt)).ceil() as u32;
+        for i in 1..=ramp_steps {
+            motor = previous_target + distance * i as f64 / ramp_steps as f64;
+            fw.step(motor);
+        }
+        motor = target;
+        previous_target = target;
+        // Hold until every joint is slower than the tolerance for `settle_steps` steps.
+        let mut quiet = 0u32;
+        let mut steps = 0u32;
+        while steps < settings.max_settle_steps && quiet < settings.settle_steps {
+            fw.step(motor);
+            steps += 1;
+            let w = fw.joint_speeds();
+            if w.iter().all(|x| x.abs() < tol) {
+                quiet += 1;
+            } else {
+                quiet = 0;
+            }
+        }
+        let q = fw.joint_angles();
+        poses.push(TruthPose {
+            motor_commanded: target_nominal,
+            motor_actual: motor,
+            joints: q,
+            inclinations: inclinations(&mech.gravity, &q),
+            links: fw.link_poses(),
+            tension: mech.actuator_tension(motor, &q),
+            antagonist_tension: mech.antagonist_tension(motor, &q),
+            settle_steps: steps,
+            settled: quiet >= settings.settle_steps,
+        });
+    }
+    Ok(TruthSweep { poses, closing })
+}
+
+/// Absolute inclination of each phalanx above the horizontal, in the flexion plane: the angle
+/// an inclinometer on the phalanx reads. None if gravity is perpendicular to the flexion plane.
+pub(crate) fn inclinations(gravity: &[f64; 3], q: &[f64; 3]) -> Option<[f64; 3]> {
+    let (gx, gy) = (gravity[0], gravity[1]);
+    let g = (gx * gx + gy * gy).sqrt();
+    if g == 0.0 || g < 1e-9 * gravity[2].abs() {
+        return None;
+    }
+    // Horizontal direction h = ẑ × ĝ and up = −ĝ, both in the flexion plane.
+    let (ux, uy) = (-gx / g, -gy / g);
+    let (hx, hy) = (uy, -ux);
+    // Measured from h, without wrapping: the distal phalanx passes the vertical as it closes.
+    let h_angle = hy.atan2(hx);
+    Some(Mechanism::absolute_angles(q).map(|a| a - h_angle))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inclination_of_an_open_finger_under_default_gravity_is_its_absolute_angle() {
+        let q = [0.2, 0.3, 0.1];
+        let inc = inclinations(&[0.0, -9.81, 0.0], &q).unwrap();
+        for (a, b) in inc.iter().zip([0.2, 0.5, 0.6]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        assert!(inclinations(&[0.0, 0.0, -9.81], &q).is_none());
+    }
+}

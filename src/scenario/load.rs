@@ -1,0 +1,292 @@
+//! Parsing and validation. Serde reports malformed TOML, unknown keys and wrong types; a second
+//! pass checks ranges and consistency. Both map their fault to the key's line and column.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use toml::Spanned;
+use toml::de::DeValue;
+
+use super::error::ScenarioError;
+use super::model::Scenario;
+use super::Phalanx;
+
+/// Reads and validates a scenario file.
+pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    load_str(&text, path)
+}
+
+/// Parses and validates scenario text; `file` is used in error messages only.
+pub fn load_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
+    let scenario: Scenario = match toml::from_str(text) {
+        Ok(s) => s,
+        Err(e) => return Err(syntax_error(text, file, &e)),
+    };
+    if let Some((key, message)) = validate(&scenario).into_iter().next() {
+        let span = span_of_key(text, &key).unwrap_or(0..0);
+        let (line, column) = line_column(text, span.start);
+        return Err(ScenarioError::Invalid {
+            file: file.to_path_buf(),
+            line,
+            column,
+            key,
+            message,
+        });
+    }
+    Ok(scenario)
+}
+
+fn syntax_error(text: &str, file: &Path, e: &toml::de::Error) -> ScenarioError {
+    let span = e.span().unwrap_or(0..0);
+    let (line, column) = line_column(text, span.start);
+    let mut key = key_at(text, &span).unwrap_or_default();
+    let message = e.message().trim().to_string();
+    // An unknown field is reported on the unknown key itself; name it in full.
+    if let Some(field) = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split('`').next())
+        && !key.ends_with(field)
+    {
+        key = if key.is_empty() { field.to_string() } else { format!("{key}.{field}") };
+    }
+    if key.is_empty() {
+        key = "<document>".to_string();
+    }
+    ScenarioError::Syntax {
+        file: PathBuf::from(file),
+        line,
+        column,
+        key,
+        message,
+    }
+}
+
+/// 1-based line and column of a byte offset (column counted in characters).
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = text[line_start..offset].chars().count() + 1;
+    (line, column)
+}
+
+/// The span of the value at a dotted key path (`joints.medial.lower_limit_deg`), or of the
+/// deepest table on the path that exists (a missing key is reported at its table).
+fn span_of_key(text: &str, key: &str) -> Option<Range<usize>> {
+    let root = DeValue::parse(text).ok()?;
+    let mut node: &Spanned<DeValue> = &root;
+    let mut best = None;
+    for part in key.split('.') {
+        let next = match part.parse::<usize>() {
+            Ok(i) => node.get_ref().get(i),
+            Err(_) => node.get_ref().get(part),
+        };
+        match next {
+            Some(n) => {
+                node = n;
+                best = Some(n.span());
+            }
+            None => break,
+        }
+    }
+    best
+}
+
+/// The dotted path of the innermost key whose value contains `span`.
+fn key_at(text: &str, span: &Range<usize>) -> Option<String> {
+    let root = DeValue::parse(text).ok()?;
+    let mut path = Vec::new();
+    descend(&root, span, &mut path);
+    Some(path.join("."))
+}
+
+fn descend(node: &Spanned<DeValue>, span: &Range<usize>, path: &mut Vec<String>) {
+    let contains = |s: Range<usize>| s.start <= span.start && span.start < s.end.max(s.start + 1);
+    match node.get_ref() {
+        DeValue::Table(table) => {
+            for (k, v) in table.iter() {
+                if contains(k.span()) {
+                    path.push(k.get_ref().to_string());
+                    return;
+                }
+                if contains(v.span()) {
+                    path.push(k.get_ref().to_string());
+                    descend(v, span, path);
+                    return;
+                }
+            }
+        }
+        DeValue::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                if contains(v.span()) {
+                    path.push(i.to_string());
+                    descend(v, span, path);
+                    return;
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Range and consistency checks, in file order. Returns (dotted key, what was expected).
+pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
+    let mut faults = Vec::new();
+    let mut positive = |key: String, v: f64| {
+        if !(v.is_finite() && v > 0.0) {
+            faults.push((key, format!("expected a finite number > 0, found {v}")));
+        }
+    };
+    positive("sweep.step_deg".into(), s.sweep.step_deg);
+    positive("base.length_mm".into(), s.base.length_mm);
+    positive("base.radius_mm".into(), s.base.radius_mm);
+    for p in Phalanx::ALL {
+        let g = s.phalanges.get(p);
+        positive(format!("phalanges.{p}.length_mm"), g.length_mm);
+        positive(format!("phalanges.{p}.radius_mm"), g.radius_mm);
+        positive(format!("phalanges.{p}.mass_g"), g.mass_g);
+    }
+    for p in Phalanx::ALL {
+        let j = s.joints.get(p);
+        positive(format!("joints.{p}.spring_stiffness_nmm_per_deg"), j.spring_stiffness_nmm_per_deg);
+        positive(format!("joints.{p}.moment_arm_mm"), j.moment_arm_mm);
+    }
+    positive("actuator.pulley_radius_mm".into(), s.actuator.pulley_radius_mm);
+    positive("actuator.tendon_stiffness_n_per_mm".into(), s.actuator.tendon_stiffness_n_per_mm);
+    positive("antagonist.stiffness_n_per_mm".into(), s.antagonist.stiffness_n_per_mm);
+    positive("physics.timestep_ms".into(), s.physics.timestep_ms);
+    positive("physics.ramp_deg_per_s".into(), s.physics.ramp_deg_per_s);
+    positive("physics.settle_speed_deg_per_s".into(), s.physics.settle_speed_deg_per_s);
+
+    if s.name.trim().is_empty() {
+        faults.push(("name".into(), "expected a non-empty name".into()));
+    }
+    let sw = &s.sweep;
+    if !(sw.start_deg.is_finite() && sw.stop_deg.is_finite()) {
+        faults.push(("sweep.start_deg".into(), "expected finite sweep bounds".into()));
+    } else if sw.stop_deg < sw.start_deg {
+        faults.push((
+            "sweep.stop_deg".into(),
+            format!(
+                "expected stop_deg ≥ start_deg ({}), found {}: the sweep is empty",
+                sw.start_deg, sw.stop_deg
+            ),
+        ));
+    } else if sw.step_deg > 0.0 && (sw.stop_deg - sw.start_deg) / sw.step_deg > 100_000.0 {
+        faults.push(("sweep.step_deg".into(), "expected at most 100 000 poses".into()));
+    }
+    for p in Phalanx::ALL {
+        let j = s.joints.get(p);
+        let key = |f: &str| format!("joints.{p}.{f}");
+        let finite = [
+            ("lower_limit_deg", j.lower_limit_deg),
+            ("upper_limit_deg", j.upper_limit_deg),
+            ("spring_rest_deg", j.spring_rest_deg),
+            ("moment_arm_slope_mm_per_deg", j.moment_arm_slope_mm_per_deg),
+            ("moment_arm_curvature_mm_per_deg2", j.moment_arm_curvature_mm_per_deg2),
+        ];
+        for (f, v) in finite {
+            if !v.is_finite() {
+                faults.push((key(f), format!("expected a finite number, found {v}")));
+            }
+        }
+        if j.lower_limit_deg >= j.upper_limit_deg {
+            faults.push((
+                key("upper_limit_deg"),
+                format!(
+                    "expected upper_limit_deg > lower_limit_deg ({}), found {}: joint limits out of order",
+                    j.lower_limit_deg, j.upper_limit_deg
+                ),
+            ));
+        } else if j.lower_limit_deg < -170.0 || j.upper_limit_deg > 170.0 {
+            faults.push((key("upper_limit_deg"), "expected joint limits within ±170°".into()));
+        }
+        if !(j.friction_nmm.is_finite() && j.friction_nmm >= 0.0) {
+            faults.push((key("friction_nmm"), format!("expected a number ≥ 0, found {}", j.friction_nmm)));
+        }
+        if !(j.antagonist_moment_arm_mm.is_finite() && j.antagonist_moment_arm_mm >= 0.0) {
+            faults.push((
+                key("antagonist_moment_arm_mm"),
+                format!("expected a number ≥ 0, found {}", j.antagonist_moment_arm_mm),
+            ));
+        }
+        // The actuator moment arm must stay positive over the whole range of motion.
+        if j.moment_arm_mm > 0.0 && j.lower_limit_deg < j.upper_limit_deg {
+            let span = j.upper_limit_deg - j.lower_limit_deg;
+            let worst = (0..=100)
+                .map(|i| {
+                    let x = span * i as f64 / 100.0;
+                    (x, j.moment_arm_mm + j.moment_arm_slope_mm_per_deg * x + j.moment_arm_curvature_mm_per_deg2 * x * x)
+                })
+                .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            if worst.1 < 0.05 {
+                faults.push((
+                    key("moment_arm_slope_mm_per_deg"),
+                    format!(
+                        "expected the moment arm to stay ≥ 0.05 mm over the joint's range, but it is {:.3} mm at {:.1}°",
+                        worst.1,
+                        j.lower_limit_deg + worst.0
+                    ),
+                ));
+            }
+        }
+    }
+    if !s.actuator.pretension_mm.is_finite() {
+        faults.push(("actuator.pretension_mm".into(), "expected a finite number".into()));
+    }
+    if !(s.antagonist.pulley_radius_mm.is_finite() && s.antagonist.pulley_radius_mm >= 0.0) {
+        faults.push(("antagonist.pulley_radius_mm".into(), "expected a number ≥ 0".into()));
+    }
+    if !(s.antagonist.preload_n.is_finite() && s.antagonist.preload_n >= 0.0) {
+        faults.push(("antagonist.preload_n".into(), "expected a number ≥ 0".into()));
+    }
+    let ph = &s.physics;
+    if ph.gravity_mm_per_s2.iter().any(|g| !g.is_finite()) {
+        faults.push(("physics.gravity_mm_per_s2".into(), "expected three finite numbers".into()));
+    }
+    if ph.timestep_ms > 20.0 {
+        faults.push(("physics.timestep_ms".into(), format!("expected at most 20 ms, found {}", ph.timestep_ms)));
+    }
+    if ph.settle_steps == 0 {
+        faults.push(("physics.settle_steps".into(), "expected at least 1 step".into()));
+    }
+    if ph.max_settle_steps < ph.settle_steps {
+        faults.push(("physics.max_settle_steps".into(), "expected max_settle_steps ≥ settle_steps".into()));
+    }
+    let v = &s.variation;
+    for (f, x) in [
+        ("friction_spread", v.friction_spread),
+        ("servo_error_deg", v.servo_error_deg),
+        ("tendon_slack_mm", v.tendon_slack_mm),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            faults.push((format!("variation.{f}"), format!("expected a standard deviation ≥ 0, found {x}")));
+        }
+    }
+    faults
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_column_counts_from_one() {
+        let t = "a = 1\nbb = 2\n";
+        assert_eq!(line_column(t, 0), (1, 1));
+        assert_eq!(line_column(t, 6), (2, 1));
+        assert_eq!(line_column(t, 9), (2, 4));
+    }
+
+    #[test]
+    fn span_of_nested_key() {
+        let t = "[joints.medial]\nlower_limit_deg = 14.0\n";
+        let s = span_of_key(t, "joints.medial.lower_limit_deg").unwrap();
+        assert_eq!(&t[s], "14.0");
+    }
+}
