@@ -7,6 +7,14 @@ fn main() {
     let mut fw = FingerWorld::new(&m, 2e-3).unwrap();
     for k in 0..3000 {
         let q = fw.step(0.0);
-        if k % 300 == 0 { println!("{k} q={:?} w={:?} tau={:?} T={}", q, fw.joint_speeds(), m.net_torques(0.0, &q), m.actuator_tension(0.0,&q)); }
+        if k % 300 == 0 {
+            println!(
+                "{k} q={:?} w={:?} tau={:?} T={}",
+                q,
+                fw.joint_speeds(),
+                m.net_torques(0.0, &q),
+                m.actuator_tension(0.0, &q)
+            );
+        }
     }
 }

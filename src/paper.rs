@@ -24,9 +24,24 @@ impl Logistic {
 
 /// Table 1: p(θ), m(θ), d(θ) for the proximal, medial and distal phalanges.
 pub const TABLE1: [Logistic; 3] = [
-    Logistic { a: 63.0, b: 15.0, c: 0.08064, d: -4.109 },
-    Logistic { a: 75.48, b: 5393.0, c: 0.1011, d: 14.12 },
-    Logistic { a: 84.5, b: 1.095e6, c: 0.097, d: 13.76 },
+    Logistic {
+        a: 63.0,
+        b: 15.0,
+        c: 0.08064,
+        d: -4.109,
+    },
+    Logistic {
+        a: 75.48,
+        b: 5393.0,
+        c: 0.1011,
+        d: 14.12,
+    },
+    Logistic {
+        a: 84.5,
+        b: 1.095e6,
+        c: 0.097,
+        d: 13.76,
+    },
 ];
 
 /// Table 1's coefficients of determination.

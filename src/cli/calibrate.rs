@@ -7,12 +7,18 @@ use digitus::scenario::Phalanx;
 
 use super::{Failure, write_atomic};
 
-pub(crate) fn run(path: &Path, target: &Path, out: Option<&Path>, restarts: usize) -> Result<(), Failure> {
+pub(crate) fn run(
+    path: &Path,
+    target: &Path,
+    out: Option<&Path>,
+    restarts: usize,
+) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
     let text = std::fs::read_to_string(target)
         .with_context(|| format!("{}: cannot read", target.display()))
         .map_err(Failure::Input)?;
-    let curves = TargetCurves::from_csv(&text, &target.display().to_string()).map_err(|e| Failure::Input(e.into()))?;
+    let curves = TargetCurves::from_csv(&text, &target.display().to_string())
+        .map_err(|e| Failure::Input(e.into()))?;
     let report = calibrate(&s, &curves, restarts).map_err(|e| Failure::Other(e.into()))?;
     for p in Phalanx::ALL {
         println!(
@@ -22,7 +28,9 @@ pub(crate) fn run(path: &Path, target: &Path, out: Option<&Path>, restarts: usiz
             report.max_deg[p.index()]
         );
     }
-    let fitted = toml::to_string_pretty(&report.scenario).context("serialising the scenario").map_err(Failure::Other)?;
+    let fitted = toml::to_string_pretty(&report.scenario)
+        .context("serialising the scenario")
+        .map_err(Failure::Other)?;
     match out {
         Some(o) => {
             write_atomic(o, fitted.as_bytes()).map_err(Failure::Other)?;

@@ -11,7 +11,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "digitus", version, about = "Validate vision-based joint-angle measurement of an underactuated finger against simulated truth")]
+#[command(
+    name = "digitus",
+    version,
+    about = "Validate vision-based joint-angle measurement of an underactuated finger against simulated truth"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -63,9 +67,18 @@ impl From<digitus::scenario::ScenarioError> for Failure {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Truth { scenario, seed, json } => truth::run(&scenario, seed, json),
+        Command::Truth {
+            scenario,
+            seed,
+            json,
+        } => truth::run(&scenario, seed, json),
         Command::Validate { scenario } => validate::run(&scenario),
-        Command::Calibrate { scenario, target, out, restarts } => calibrate::run(&scenario, &target, out.as_deref(), restarts),
+        Command::Calibrate {
+            scenario,
+            target,
+            out,
+            restarts,
+        } => calibrate::run(&scenario, &target, out.as_deref(), restarts),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -83,7 +96,10 @@ pub fn main() -> ExitCode {
 /// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
 pub(crate) fn write_atomic(path: &std::path::Path, contents: &[u8]) -> anyhow::Result<()> {
     use anyhow::Context;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let tmp = dir.join(format!(
         ".{}.tmp{}",
@@ -91,6 +107,7 @@ pub(crate) fn write_atomic(path: &std::path::Path, contents: &[u8]) -> anyhow::R
         std::process::id()
     ));
     std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
     Ok(())
 }

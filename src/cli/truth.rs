@@ -37,15 +37,29 @@ pub(crate) fn run(path: &Path, seed: Option<u64>, as_json: bool) -> Result<(), F
             })
             .collect();
         let doc = json!({ "scenario": s.name, "seed": seed, "poses": poses });
-        println!("{}", serde_json::to_string_pretty(&doc).expect("JSON of plain numbers"));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).expect("JSON of plain numbers")
+        );
         return Ok(());
     }
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED).set_header(vec![
-        "motor °", "proximal °", "medial °", "distal °", "incl. prox °", "incl. med °", "incl. dist °", "tension N", "settled",
+        "motor °",
+        "proximal °",
+        "medial °",
+        "distal °",
+        "incl. prox °",
+        "incl. med °",
+        "incl. dist °",
+        "tension N",
+        "settled",
     ]);
     for p in &sweep.poses {
-        let inc = p.inclinations.map(|v| v.map(|a| format!("{:.3}", a.to_degrees()))).unwrap_or_else(|| ["–".into(), "–".into(), "–".into()]);
+        let inc = p
+            .inclinations
+            .map(|v| v.map(|a| format!("{:.3}", a.to_degrees())))
+            .unwrap_or_else(|| ["–".into(), "–".into(), "–".into()]);
         t.add_row(vec![
             format!("{:.1}", p.motor_commanded.to_degrees()),
             format!("{:.3}", p.joints[0].to_degrees()),

@@ -3,8 +3,9 @@
 //!
 //! The fit is Levenberg–Marquardt (the `levenberg-marquardt` crate) over the oracle's curves,
 //! with a forward-difference Jacobian, from the scenario's values and a few deterministic
-//! restarts around them. Geometry, masses, limits, pulley radius, tendon stiffness and the
-//! antagonist moment arms stay as the scenario gives them.
+//! restarts around them. Geometry, masses, limits, the motor pulley radius and the tendon
+//! stiffness stay as the scenario gives them; the moment arms, hinge springs, pretension and
+//! the antagonist's elastic element are fitted.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
@@ -27,17 +28,24 @@ pub struct TargetCurves {
 impl TargetCurves {
     /// Reads `motor_deg,proximal_deg,medial_deg,distal_deg` (a header row, then numbers).
     pub fn from_csv(text: &str, file: &str) -> Result<TargetCurves, PhysicsError> {
-        let err = |message: String| PhysicsError::Target { file: file.to_string(), message };
-        let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+        let err = |message: String| PhysicsError::Target {
+            file: file.to_string(),
+            message,
+        };
+        let mut rdr = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
         let headers = rdr.headers().map_err(|e| err(e.to_string()))?.clone();
         let expected = ["motor_deg", "proximal_deg", "medial_deg", "distal_deg"];
         let cols: Vec<usize> = expected
             .iter()
             .map(|name| {
-                headers
-                    .iter()
-                    .position(|h| h == *name)
-                    .ok_or_else(|| err(format!("line 1: expected a column `{name}` (columns: {})", expected.join(","))))
+                headers.iter().position(|h| h == *name).ok_or_else(|| {
+                    err(format!(
+                        "line 1: expected a column `{name}` (columns: {})",
+                        expected.join(",")
+                    ))
+                })
             })
             .collect::<Result<_, _>>()?;
         let mut motor_deg = Vec::new();
@@ -52,28 +60,50 @@ impl TargetCurves {
                     .parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite())
-                    .ok_or_else(|| err(format!("line {line}, column `{}`: expected a number, found `{cell}`", expected[k])))?;
+                    .ok_or_else(|| {
+                        err(format!(
+                            "line {line}, column `{}`: expected a number, found `{cell}`",
+                            expected[k]
+                        ))
+                    })?;
             }
             if let Some(&last) = motor_deg.last()
                 && v[0] <= last
             {
-                return Err(err(format!("line {line}: motor_deg must increase, found {} after {last}", v[0])));
+                return Err(err(format!(
+                    "line {line}: motor_deg must increase, found {} after {last}",
+                    v[0]
+                )));
             }
             motor_deg.push(v[0]);
             joints_deg.push([v[1], v[2], v[3]]);
         }
         if motor_deg.len() < 4 {
-            return Err(err(format!("expected at least 4 rows, found {}", motor_deg.len())));
+            return Err(err(format!(
+                "expected at least 4 rows, found {}",
+                motor_deg.len()
+            )));
         }
-        Ok(TargetCurves { motor_deg, joints_deg })
+        Ok(TargetCurves {
+            motor_deg,
+            joints_deg,
+        })
     }
 
     /// Samples a function of the motor angle every `step_deg` from `start` to `stop`.
-    pub fn sample(start: f64, stop: f64, step_deg: f64, f: impl Fn(f64) -> [f64; 3]) -> TargetCurves {
+    pub fn sample(
+        start: f64,
+        stop: f64,
+        step_deg: f64,
+        f: impl Fn(f64) -> [f64; 3],
+    ) -> TargetCurves {
         let n = ((stop - start) / step_deg + 1e-9).floor() as usize;
         let motor_deg: Vec<f64> = (0..=n).map(|i| start + i as f64 * step_deg).collect();
         let joints_deg = motor_deg.iter().map(|&t| f(t)).collect();
-        TargetCurves { motor_deg, joints_deg }
+        TargetCurves {
+            motor_deg,
+            joints_deg,
+        }
     }
 }
 
@@ -88,44 +118,160 @@ pub struct CalibrationReport {
     pub max_deg: [f64; 3],
     /// Residual evaluations spent.
     pub evaluations: usize,
+    /// Final cost (sum of squared residuals) of each start, in order: the scenario's values
+    /// first, then the restarts.
+    pub attempt_costs: Vec<f64>,
 }
 
-const N_PARAMS: usize = 19;
+const N_PARAMS: usize = 22;
 /// Smallest moment arm calibration may give a joint anywhere in its range, m.
 const MIN_ARM: f64 = 0.5e-3;
+/// Largest actuator tension the fit may need anywhere in the sweep, N: a finger tendon, not a
+/// winch cable. Beyond it a penalty residual grows.
+const MAX_TENSION: f64 = 80.0;
+/// Weight of the penalty on a joint turning back while the finger closes, per degree.
+const REVERSAL_WEIGHT: f64 = 30.0;
 
-/// Maps the unconstrained parameter vector to a mechanism and back. Logarithms keep arms,
-/// stiffnesses and the antagonist's values positive; the scales make the parameters of
-/// similar size for the Jacobian.
+/// How one fitted quantity maps from an unbounded parameter: `lo + (hi − lo)·σ(p)`, on a
+/// logarithmic scale where the range spans decades. The boxes are the physically sensible
+/// values for a finger of this size; LM never leaves them, and their gradients stay smooth.
+#[derive(Clone, Copy)]
+struct Bound {
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl Bound {
+    fn value(self, p: f64) -> f64 {
+        let s = 1.0 / (1.0 + (-p).exp());
+        if self.log {
+            (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * s).exp()
+        } else {
+            self.lo + (self.hi - self.lo) * s
+        }
+    }
+
+    fn param(self, v: f64) -> f64 {
+        let (a, b, x) = if self.log {
+            (self.lo.ln(), self.hi.ln(), v.ln())
+        } else {
+            (self.lo, self.hi, v)
+        };
+        let s = ((x - a) / (b - a)).clamp(1e-6, 1.0 - 1e-6);
+        (s / (1.0 - s)).ln()
+    }
+}
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+/// N·mm/deg to N·m/rad.
+const NMM_PER_DEG: f64 = 1e-3 / DEG;
+
+/// The bounds of parameter `k` for a joint whose lower limit is `lower` (rad).
+fn bound(k: usize, lower: &[f64; 3]) -> Bound {
+    match k {
+        // Actuator pretension: ±3 mm of tendon at zero shaft rotation.
+        15 => Bound {
+            lo: -3e-3,
+            hi: 3e-3,
+            log: false,
+        },
+        // Elastic element 0.01–5 N/mm, preload 0.01–20 N, antagonist pulley 0.1–8 mm.
+        16 => Bound {
+            lo: 10.0,
+            hi: 5000.0,
+            log: true,
+        },
+        17 => Bound {
+            lo: 0.01,
+            hi: 20.0,
+            log: true,
+        },
+        18 => Bound {
+            lo: 1e-4,
+            hi: 8e-3,
+            log: false,
+        },
+        // Antagonist moment arms 0.5–8 mm.
+        19..=21 => Bound {
+            lo: 0.5e-3,
+            hi: 8e-3,
+            log: false,
+        },
+        _ => {
+            let joint = k / 5;
+            match k % 5 {
+                // Actuator moment arm at three points of the range: 1–10 mm (radius ≈ 8 mm).
+                0..=2 => Bound {
+                    lo: 1e-3,
+                    hi: 10e-3,
+                    log: false,
+                },
+                // Hinge stiffness 0.02–5 N·mm/deg.
+                3 => Bound {
+                    lo: 0.02 * NMM_PER_DEG,
+                    hi: 5.0 * NMM_PER_DEG,
+                    log: true,
+                },
+                // Spring rest: up to 150° below the lower stop (a preload towards extension).
+                _ => Bound {
+                    lo: lower[joint] - 150.0 * DEG,
+                    hi: lower[joint],
+                    log: false,
+                },
+            }
+        }
+    }
+}
+
+fn lowers(m: &Mechanism) -> [f64; 3] {
+    std::array::from_fn(|i| m.joints[i].lower)
+}
+
+/// Maps a mechanism to the unbounded parameter vector.
 fn to_params(m: &Mechanism) -> [f64; N_PARAMS] {
-    let mut p = [0.0; N_PARAMS];
+    let lo = lowers(m);
+    let mut v = [0.0; N_PARAMS];
     for i in 0..3 {
         let j = &m.joints[i];
-        p[5 * i] = j.arm[0].ln();
-        p[5 * i + 1] = j.arm[1] * 1e2;
-        p[5 * i + 2] = j.arm[2] * 1e2;
-        p[5 * i + 3] = j.stiffness.ln();
-        p[5 * i + 4] = j.rest;
+        // The moment arm is represented by its values at the lower limit, mid-range and the
+        // upper limit (the quadratic through them).
+        let mid = 0.5 * (j.lower + j.upper);
+        v[5 * i] = j.moment_arm(j.lower);
+        v[5 * i + 1] = j.moment_arm(mid);
+        v[5 * i + 2] = j.moment_arm(j.upper);
+        v[5 * i + 3] = j.stiffness;
+        v[5 * i + 4] = j.rest;
+        v[19 + i] = j.antagonist_arm;
     }
-    p[15] = m.pretension * 1e3;
-    p[16] = m.antagonist_stiffness.ln();
-    p[17] = (m.antagonist_preload + 1e-6).ln();
-    p[18] = (m.antagonist_pulley_radius + 1e-6).ln();
-    p
+    v[15] = m.pretension;
+    v[16] = m.antagonist_stiffness;
+    v[17] = m.antagonist_preload;
+    v[18] = m.antagonist_pulley_radius;
+    std::array::from_fn(|k| bound(k, &lo).param(v[k]))
 }
 
 fn from_params(base: &Mechanism, p: &[f64]) -> Mechanism {
+    let lo = lowers(base);
+    let v: Vec<f64> = (0..N_PARAMS).map(|k| bound(k, &lo).value(p[k])).collect();
     let mut m = base.clone();
     for i in 0..3 {
         let j = &mut m.joints[i];
-        j.arm = [p[5 * i].exp(), p[5 * i + 1] * 1e-2, p[5 * i + 2] * 1e-2];
-        j.stiffness = p[5 * i + 3].exp();
-        j.rest = p[5 * i + 4];
+        let (a, b, c) = (v[5 * i], v[5 * i + 1], v[5 * i + 2]);
+        let span = j.upper - j.lower;
+        j.arm = [
+            a,
+            (4.0 * b - 3.0 * a - c) / span,
+            2.0 * (a - 2.0 * b + c) / (span * span),
+        ];
+        j.stiffness = v[5 * i + 3];
+        j.rest = v[5 * i + 4];
+        j.antagonist_arm = v[19 + i];
     }
-    m.pretension = p[15] * 1e-3;
-    m.antagonist_stiffness = p[16].exp();
-    m.antagonist_preload = (p[17].exp() - 1e-6).max(0.0);
-    m.antagonist_pulley_radius = (p[18].exp() - 1e-6).max(0.0);
+    m.pretension = v[15];
+    m.antagonist_stiffness = v[16];
+    m.antagonist_preload = v[17];
+    m.antagonist_pulley_radius = v[18];
     m
 }
 
@@ -133,30 +279,68 @@ fn from_params(base: &Mechanism, p: &[f64]) -> Mechanism {
 fn residuals(m: &Mechanism, target: &TargetCurves) -> Vec<f64> {
     let motors: Vec<f64> = target.motor_deg.iter().map(|d| d.to_radians()).collect();
     let mut out = Vec::with_capacity(3 * motors.len() + 33);
+    let mut peak_tension: f64 = 0.0;
     match oracle_sweep(m, &motors) {
         Ok(q) => {
-            for (qk, tk) in q.iter().zip(&target.joints_deg) {
+            for ((qk, tk), &motor) in q.iter().zip(&target.joints_deg).zip(&motors) {
                 for i in 0..3 {
                     out.push(qk[i].to_degrees() - tk[i]);
                 }
+                peak_tension = peak_tension.max(m.actuator_tension(motor, qk));
+            }
+            // A closing finger does not open a joint on the way (the paper's curves are
+            // monotone): penalise any joint turning back between consecutive target angles.
+            for w in q.windows(2) {
+                for i in 0..3 {
+                    out.push(REVERSAL_WEIGHT * (w[0][i] - w[1][i]).to_degrees().max(0.0));
+                }
             }
         }
-        Err(_) => out.extend(std::iter::repeat_n(1e3, 3 * motors.len())),
+        Err(_) => out.extend(std::iter::repeat_n(1e3, 6 * motors.len() - 3)),
     }
+    out.push(10.0 * (peak_tension - MAX_TENSION).max(0.0));
     for j in &m.joints {
         for k in 0..=10 {
             let q = j.lower + (j.upper - j.lower) * k as f64 / 10.0;
-            out.push(1e4 * (MIN_ARM - j.moment_arm(q)).max(0.0));
+            out.push(1e7 * (MIN_ARM - j.moment_arm(q)).max(0.0));
         }
     }
     out
 }
+
+/// Residual evaluations one start may spend before it stops (each costs one oracle sweep).
+const EVALUATION_BUDGET: usize = 6000;
 
 struct Problem<'a> {
     base: &'a Mechanism,
     target: &'a TargetCurves,
     p: DVector<f64>,
     evaluations: std::cell::Cell<usize>,
+    /// The lowest-cost parameters seen, whatever state LM stops in.
+    best: std::cell::RefCell<(f64, Vec<f64>)>,
+}
+
+impl Problem<'_> {
+    fn new<'a>(base: &'a Mechanism, target: &'a TargetCurves, p0: &[f64]) -> Problem<'a> {
+        Problem {
+            base,
+            target,
+            p: DVector::from_row_slice(p0),
+            evaluations: std::cell::Cell::new(0),
+            best: std::cell::RefCell::new((f64::INFINITY, p0.to_vec())),
+        }
+    }
+
+    fn evaluate(&self, p: &[f64]) -> Vec<f64> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let r = residuals(&from_params(self.base, p), self.target);
+        let cost: f64 = r.iter().map(|x| x * x).sum();
+        let mut best = self.best.borrow_mut();
+        if cost < best.0 {
+            *best = (cost, p.to_vec());
+        }
+        r
+    }
 }
 
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
@@ -173,21 +357,30 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
-        self.evaluations.set(self.evaluations.get() + 1);
-        let m = from_params(self.base, self.p.as_slice());
-        Some(DVector::from_vec(residuals(&m, self.target)))
+        let r = self.evaluate(self.p.as_slice());
+        Some(DVector::from_iterator(
+            r.len(),
+            r.into_iter().map(|x| {
+                if x.is_finite() {
+                    x.clamp(-1e6, 1e6)
+                } else {
+                    1e6
+                }
+            }),
+        ))
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
+        if self.evaluations.get() > EVALUATION_BUDGET {
+            return None;
+        }
         let r0 = self.residuals()?;
         let mut jac = DMatrix::zeros(r0.len(), self.p.len());
         for k in 0..self.p.len() {
             let h = 1e-6 * self.p[k].abs().max(1.0);
             let mut p = self.p.clone();
             p[k] += h;
-            let m = from_params(self.base, p.as_slice());
-            self.evaluations.set(self.evaluations.get() + 1);
-            let r = DVector::from_vec(residuals(&m, self.target));
+            let r = DVector::from_vec(self.evaluate(p.as_slice()));
             jac.set_column(k, &((r - &r0) / h));
         }
         Some(jac)
@@ -212,45 +405,67 @@ fn curve_stats(m: &Mechanism, target: &TargetCurves) -> Result<([f64; 3], [f64; 
 
 /// Fits the scenario's tendon and spring parameters to `target`. Friction and run-to-run
 /// variation play no part: the fit is to the friction-free equilibrium.
-pub fn calibrate(s: &Scenario, target: &TargetCurves, restarts: usize) -> Result<CalibrationReport, PhysicsError> {
+pub fn calibrate(
+    s: &Scenario,
+    target: &TargetCurves,
+    restarts: usize,
+) -> Result<CalibrationReport, PhysicsError> {
+    use rayon::prelude::*;
     let base = Mechanism::from_scenario(s);
     let start = to_params(&base);
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut evaluations = 0;
-    let mut r = rng::stream(s.seed, "calibrate", 0);
-    for attempt in 0..=restarts {
-        let mut p0 = start;
-        if attempt > 0 {
-            for (k, v) in p0.iter_mut().enumerate() {
-                // Perturb the scaled parameters by up to ±30 % of their typical size.
-                let size = if k == 15 { 1.0 } else { 0.3 };
-                *v += size * r.random_range(-1.0..1.0);
+    // Every start is drawn from its own stream, so the result does not depend on threads.
+    let starts: Vec<[f64; N_PARAMS]> = (0..=restarts)
+        .map(|attempt| {
+            let mut p0 = start;
+            if attempt > 0 {
+                let mut r = rng::stream(s.seed, "calibrate", attempt as u64);
+                for v in p0.iter_mut() {
+                    // Perturb every bounded parameter by up to ±1 on the logistic scale.
+                    *v += r.random_range(-1.0..1.0);
+                }
             }
-        }
-        let problem = Problem {
-            base: &base,
-            target,
-            p: DVector::from_row_slice(&p0),
-            evaluations: std::cell::Cell::new(0),
-        };
-        let (solved, _report) = LevenbergMarquardt::new().with_patience(200).minimize(problem);
-        evaluations += solved.evaluations.get();
-        let m = from_params(&base, solved.p.as_slice());
-        let cost: f64 = residuals(&m, target).iter().map(|x| x * x).sum();
-        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((cost, solved.p.as_slice().to_vec()));
-        }
-    }
-    let (_, p) = best.ok_or_else(|| PhysicsError::Calibration("no attempt ran".into()))?;
-    let fitted = from_params(&base, &p);
+            p0
+        })
+        .collect();
+    let results: Vec<(f64, Vec<f64>, usize)> = starts
+        .par_iter()
+        .map(|p0| {
+            let problem = Problem::new(&base, target, p0);
+            let (solved, _report) = LevenbergMarquardt::new()
+                .with_patience(60)
+                .with_stepbound(1.0)
+                .minimize(problem);
+            let (cost, p) = solved.best.borrow().clone();
+            (cost, p, solved.evaluations.get())
+        })
+        .collect();
+    let evaluations = results.iter().map(|r| r.2).sum();
+    let attempt_costs: Vec<f64> = results.iter().map(|r| r.0).collect();
+    // The lowest cost wins; ties go to the earliest start.
+    let best = results
+        .into_iter()
+        .enumerate()
+        .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
+        .map(|(_, r)| r.1)
+        .ok_or_else(|| PhysicsError::Calibration("no attempt ran".into()))?;
+    let fitted = from_params(&base, &best);
     let (rms_deg, max_deg) = curve_stats(&fitted, target)?;
     let mut scenario = s.clone();
     fitted.write_into(&mut scenario);
-    Ok(CalibrationReport { scenario, rms_deg, max_deg, evaluations })
+    Ok(CalibrationReport {
+        scenario,
+        rms_deg,
+        max_deg,
+        evaluations,
+        attempt_costs,
+    })
 }
 
 /// RMS and largest difference (degrees, per phalanx) between a scenario's friction-free curves
 /// and a target.
-pub fn compare_to_target(s: &Scenario, target: &TargetCurves) -> Result<([f64; 3], [f64; 3]), PhysicsError> {
+pub fn compare_to_target(
+    s: &Scenario,
+    target: &TargetCurves,
+) -> Result<([f64; 3], [f64; 3]), PhysicsError> {
     curve_stats(&Mechanism::from_scenario(s), target)
 }

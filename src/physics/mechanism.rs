@@ -142,7 +142,8 @@ impl Mechanism {
         let paid: f64 = (0..3)
             .map(|i| self.joints[i].antagonist_arm * (q[i] - self.joints[i].lower))
             .sum();
-        paid - self.antagonist_pulley_radius * motor + self.antagonist_preload / self.antagonist_stiffness
+        paid - self.antagonist_pulley_radius * motor
+            + self.antagonist_preload / self.antagonist_stiffness
     }
 
     /// Antagonist tendon tension, N.
@@ -154,7 +155,9 @@ impl Mechanism {
     pub fn tendon_torques(&self, motor: f64, q: &[f64; 3]) -> [f64; 3] {
         let t = self.actuator_tension(motor, q);
         let ta = self.antagonist_tension(motor, q);
-        std::array::from_fn(|i| t * self.joints[i].moment_arm(q[i]) - ta * self.joints[i].antagonist_arm)
+        std::array::from_fn(|i| {
+            t * self.joints[i].moment_arm(q[i]) - ta * self.joints[i].antagonist_arm
+        })
     }
 
     /// Generalized torques of the hinge springs, N·m.
@@ -225,7 +228,10 @@ impl Mechanism {
         let springs: f64 = (0..3)
             .map(|i| 0.5 * self.joints[i].stiffness * (q[i] - self.joints[i].rest).powi(2))
             .sum();
-        0.5 * self.tendon_stiffness * e * e + 0.5 * self.antagonist_stiffness * a * a + springs + self.gravity_potential(q)
+        0.5 * self.tendon_stiffness * e * e
+            + 0.5 * self.antagonist_stiffness * a * a
+            + springs
+            + self.gravity_potential(q)
     }
 
     /// Sum of all generalized torques except friction and limits, N·m.
@@ -244,7 +250,10 @@ impl Mechanism {
             .iter()
             .map(|j| {
                 let r = (0..=20)
-                    .map(|k| j.moment_arm(j.lower + (j.upper - j.lower) * k as f64 / 20.0).abs())
+                    .map(|k| {
+                        j.moment_arm(j.lower + (j.upper - j.lower) * k as f64 / 20.0)
+                            .abs()
+                    })
                     .fold(0.0, f64::max);
                 r * r
             })
@@ -256,7 +265,10 @@ impl Mechanism {
 
     /// The softest hinge spring, N·m/rad: sizes the numerical damping.
     pub fn softest_mode(&self) -> f64 {
-        self.joints.iter().map(|j| j.stiffness).fold(f64::INFINITY, f64::min)
+        self.joints
+            .iter()
+            .map(|j| j.stiffness)
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -305,7 +317,12 @@ mod tests {
             a[i] += h;
             b[i] -= h;
             let grad = (m.potential(motor, &a) - m.potential(motor, &b)) / (2.0 * h);
-            assert!((tau[i] + grad).abs() < 1e-6 * tau[i].abs().max(1e-3), "joint {i}: {} vs {}", tau[i], -grad);
+            assert!(
+                (tau[i] + grad).abs() < 1e-6 * tau[i].abs().max(1e-3),
+                "joint {i}: {} vs {}",
+                tau[i],
+                -grad
+            );
         }
     }
 
@@ -315,7 +332,11 @@ mod tests {
         let n = 10_000;
         let (a, b) = (j.lower, 1.2);
         let h = (b - a) / n as f64;
-        let trap: f64 = (0..n).map(|k| 0.5 * h * (j.moment_arm(a + k as f64 * h) + j.moment_arm(a + (k + 1) as f64 * h))).sum();
+        let trap: f64 = (0..n)
+            .map(|k| {
+                0.5 * h * (j.moment_arm(a + k as f64 * h) + j.moment_arm(a + (k + 1) as f64 * h))
+            })
+            .sum();
         assert!((trap - j.excursion(b)).abs() < 1e-10);
     }
 }

@@ -8,15 +8,22 @@ use super::mechanism::Mechanism;
 
 /// Torque tolerance of the equilibrium, N·m (the finger's torques are of order 1e-2 N·m).
 const TORQUE_TOL: f64 = 1e-12;
-const MAX_ITER: usize = 200;
+const MAX_ITER: usize = 100;
+
+thread_local! {
+    /// Newton iterations spent on this thread (diagnostics for benchmarks and calibration).
+    pub static ITERATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
 
 /// The equilibrium joint angles (rad) at shaft rotation `motor` (rad), starting from `start`.
 pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3], PhysicsError> {
+    ITERATIONS.with(|c| c.set(c.get() + 1));
     let lo: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
     let hi: [f64; 3] = std::array::from_fn(|i| m.joints[i].upper);
     let project = |q: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| q[i].clamp(lo[i], hi[i])) };
     let mut q = project(start);
     for _ in 0..MAX_ITER {
+        ITERATIONS.with(|c| c.set(c.get() + 1));
         // Gradient of the potential is minus the net torque.
         let tau = m.net_torques(motor, &q);
         let g: [f64; 3] = tau.map(|t| -t);
@@ -25,7 +32,10 @@ pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3
             let at_hi = q[i] >= hi[i] && g[i] < 0.0;
             !(at_lo || at_hi)
         });
-        let gnorm = (0..3).filter(|&i| free[i]).map(|i| g[i].abs()).fold(0.0, f64::max);
+        let gnorm = (0..3)
+            .filter(|&i| free[i])
+            .map(|i| g[i].abs())
+            .fold(0.0, f64::max);
         if gnorm < TORQUE_TOL {
             return Ok(q);
         }
@@ -55,7 +65,11 @@ pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3
                     break;
                 }
             }
-            lambda = if lambda == 0.0 { 1e-6 * scale } else { lambda * 10.0 };
+            lambda = if lambda == 0.0 {
+                1e-6 * scale
+            } else {
+                lambda * 10.0
+            };
             if lambda > 1e12 * scale {
                 return Err(PhysicsError::OracleDiverged {
                     motor_deg: motor.to_degrees(),

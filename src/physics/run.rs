@@ -42,14 +42,18 @@ impl RunConditions {
         let friction_scale = std::array::from_fn(|_| {
             if v.friction_spread > 0.0 {
                 // Log-normal with unit median and the given relative spread.
-                let z: f64 = Normal::new(0.0, v.friction_spread.ln_1p()).unwrap().sample(&mut r);
+                let z: f64 = Normal::new(0.0, v.friction_spread.ln_1p())
+                    .unwrap()
+                    .sample(&mut r);
                 z.exp()
             } else {
                 1.0
             }
         });
         let tendon_slack = if v.tendon_slack_mm > 0.0 {
-            Normal::new(0.0, v.tendon_slack_mm * 1e-3).unwrap().sample(&mut r)
+            Normal::new(0.0, v.tendon_slack_mm * 1e-3)
+                .unwrap()
+                .sample(&mut r)
         } else {
             0.0
         };
@@ -61,8 +65,16 @@ impl RunConditions {
         let servo = Normal::new(0.0, v.servo_error_deg.to_radians()).unwrap();
         let motor_errors = (0..n)
             .map(|_| {
-                let quant = if res > 0.0 { r.random_range(-0.5..0.5) * res } else { 0.0 };
-                let e = if v.servo_error_deg > 0.0 { servo.sample(&mut r) } else { 0.0 };
+                let quant = if res > 0.0 {
+                    r.random_range(-0.5..0.5) * res
+                } else {
+                    0.0
+                };
+                let e = if v.servo_error_deg > 0.0 {
+                    servo.sample(&mut r)
+                } else {
+                    0.0
+                };
                 quant + e
             })
             .collect();

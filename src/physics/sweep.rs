@@ -19,10 +19,16 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
     let ramp_rate = settings.ramp_deg_per_s.to_radians();
     let tol = settings.settle_speed_deg_per_s.to_radians();
 
-    let commanded: Vec<f64> = s.sweep.motor_angles_deg().iter().map(|d| d.to_radians()).collect();
+    let commanded: Vec<f64> = s
+        .sweep
+        .motor_angles_deg()
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
     let mut poses = Vec::with_capacity(commanded.len());
     let mut closing = Vec::with_capacity(commanded.len());
-    let mut motor = commanded.first().copied().unwrap_or(0.0) + run.motor_errors.first().copied().unwrap_or(0.0);
+    let mut motor = commanded.first().copied().unwrap_or(0.0)
+        + run.motor_errors.first().copied().unwrap_or(0.0);
     // Settle at the first pose without a ramp, from the open finger.
     let mut previous_target = motor;
     for (k, &target_nominal) in commanded.iter().enumerate() {

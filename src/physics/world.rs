@@ -242,11 +242,14 @@ impl FingerWorld {
         let mut damper = 0.0;
         if self.mech.actuator_stretch(motor, &q) > 0.0 {
             let arms: [f64; 3] = std::array::from_fn(|i| self.mech.joints[i].moment_arm(q[i]));
-            let rate = self.mech.pulley_radius * motor_speed - (0..3).map(|i| arms[i] * qd[i]).sum::<f64>();
+            let rate = self.mech.pulley_radius * motor_speed
+                - (0..3).map(|i| arms[i] * qd[i]).sum::<f64>();
             let t = self.mech.actuator_tension(motor, &q);
             damper = (self.tendon_damping * rate).max(-t);
         }
-        let tau: [f64; 3] = std::array::from_fn(|i| tendons[i] + springs[i] + damper * self.mech.joints[i].moment_arm(q[i]));
+        let tau: [f64; 3] = std::array::from_fn(|i| {
+            tendons[i] + springs[i] + damper * self.mech.joints[i].moment_arm(q[i])
+        });
         for h in self.links {
             self.world.bodies[h].reset_torques(false);
         }
@@ -287,6 +290,8 @@ impl FingerWorld {
     /// Per-DoF (damping, armature, friction) as rapier holds them: for diagnostics.
     pub fn dof_settings(&self) -> Vec<(f64, f64, f64)> {
         let (mb, _) = self.world.multibody_joints.get(self.joints[0]).unwrap();
-        (0..mb.damping().len()).map(|i| (mb.damping()[i], mb.armature()[i], mb.frictions()[i])).collect()
+        (0..mb.damping().len())
+            .map(|i| (mb.damping()[i], mb.armature()[i], mb.frictions()[i]))
+            .collect()
     }
 }

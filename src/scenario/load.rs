@@ -5,11 +5,11 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use toml::Spanned;
-use toml::de::DeValue;
+use toml::de::{DeTable, DeValue};
 
+use super::Phalanx;
 use super::error::ScenarioError;
 use super::model::Scenario;
-use super::Phalanx;
 
 /// Reads and validates a scenario file.
 pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -51,7 +51,34 @@ fn syntax_error(text: &str, file: &Path, e: &toml::de::Error) -> ScenarioError {
         .and_then(|rest| rest.split('`').next())
         && !key.ends_with(field)
     {
-        key = if key.is_empty() { field.to_string() } else { format!("{key}.{field}") };
+        key = if key.is_empty() {
+            field.to_string()
+        } else {
+            format!("{key}.{field}")
+        };
+    }
+    // A missing field is reported at its table's header.
+    if key.is_empty()
+        && let Some(header) = text
+            .lines()
+            .nth(line - 1)
+            .map(str::trim)
+            .filter(|l| l.starts_with('['))
+    {
+        key = header
+            .trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_string();
+    }
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.split('`').next())
+    {
+        key = if key.is_empty() {
+            field.to_string()
+        } else {
+            format!("{key}.{field}")
+        };
     }
     if key.is_empty() {
         key = "<document>".to_string();
@@ -78,7 +105,7 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// The span of the value at a dotted key path (`joints.medial.lower_limit_deg`), or of the
 /// deepest table on the path that exists (a missing key is reported at its table).
 fn span_of_key(text: &str, key: &str) -> Option<Range<usize>> {
-    let root = DeValue::parse(text).ok()?;
+    let root = parse_document(text)?;
     let mut node: &Spanned<DeValue> = &root;
     let mut best = None;
     for part in key.split('.') {
@@ -97,40 +124,51 @@ fn span_of_key(text: &str, key: &str) -> Option<Range<usize>> {
     best
 }
 
+/// The whole document as one spanned table value, recovering from syntax errors.
+fn parse_document(text: &str) -> Option<Spanned<DeValue<'_>>> {
+    let (table, _errors) = DeTable::parse_recoverable(text);
+    let span = table.span();
+    Some(Spanned::new(span, DeValue::Table(table.into_inner())))
+}
+
 /// The dotted path of the innermost key whose value contains `span`.
 fn key_at(text: &str, span: &Range<usize>) -> Option<String> {
-    let root = DeValue::parse(text).ok()?;
+    let root = parse_document(text)?;
     let mut path = Vec::new();
     descend(&root, span, &mut path);
     Some(path.join("."))
 }
 
-fn descend(node: &Spanned<DeValue>, span: &Range<usize>, path: &mut Vec<String>) {
+/// Depth-first search of the whole tree (table spans of dotted headers do not enclose their
+/// keys, so no subtree is pruned). Returns true when `span` was found below `node`.
+fn descend(node: &Spanned<DeValue>, span: &Range<usize>, path: &mut Vec<String>) -> bool {
     let contains = |s: Range<usize>| s.start <= span.start && span.start < s.end.max(s.start + 1);
     match node.get_ref() {
         DeValue::Table(table) => {
             for (k, v) in table.iter() {
-                if contains(k.span()) {
-                    path.push(k.get_ref().to_string());
-                    return;
+                path.push(k.get_ref().to_string());
+                if descend(v, span, path) {
+                    return true;
                 }
-                if contains(v.span()) {
-                    path.push(k.get_ref().to_string());
-                    descend(v, span, path);
-                    return;
+                let is_scalar = !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_));
+                if contains(k.span()) || (is_scalar && contains(v.span())) {
+                    return true;
                 }
+                path.pop();
             }
+            false
         }
         DeValue::Array(items) => {
             for (i, v) in items.iter().enumerate() {
-                if contains(v.span()) {
-                    path.push(i.to_string());
-                    descend(v, span, path);
-                    return;
+                path.push(i.to_string());
+                if descend(v, span, path) || contains(v.span()) {
+                    return true;
                 }
+                path.pop();
             }
+            false
         }
-        _ => {}
+        _ => false,
     }
 }
 
@@ -153,22 +191,40 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     }
     for p in Phalanx::ALL {
         let j = s.joints.get(p);
-        positive(format!("joints.{p}.spring_stiffness_nmm_per_deg"), j.spring_stiffness_nmm_per_deg);
+        positive(
+            format!("joints.{p}.spring_stiffness_nmm_per_deg"),
+            j.spring_stiffness_nmm_per_deg,
+        );
         positive(format!("joints.{p}.moment_arm_mm"), j.moment_arm_mm);
     }
-    positive("actuator.pulley_radius_mm".into(), s.actuator.pulley_radius_mm);
-    positive("actuator.tendon_stiffness_n_per_mm".into(), s.actuator.tendon_stiffness_n_per_mm);
-    positive("antagonist.stiffness_n_per_mm".into(), s.antagonist.stiffness_n_per_mm);
+    positive(
+        "actuator.pulley_radius_mm".into(),
+        s.actuator.pulley_radius_mm,
+    );
+    positive(
+        "actuator.tendon_stiffness_n_per_mm".into(),
+        s.actuator.tendon_stiffness_n_per_mm,
+    );
+    positive(
+        "antagonist.stiffness_n_per_mm".into(),
+        s.antagonist.stiffness_n_per_mm,
+    );
     positive("physics.timestep_ms".into(), s.physics.timestep_ms);
     positive("physics.ramp_deg_per_s".into(), s.physics.ramp_deg_per_s);
-    positive("physics.settle_speed_deg_per_s".into(), s.physics.settle_speed_deg_per_s);
+    positive(
+        "physics.settle_speed_deg_per_s".into(),
+        s.physics.settle_speed_deg_per_s,
+    );
 
     if s.name.trim().is_empty() {
         faults.push(("name".into(), "expected a non-empty name".into()));
     }
     let sw = &s.sweep;
     if !(sw.start_deg.is_finite() && sw.stop_deg.is_finite()) {
-        faults.push(("sweep.start_deg".into(), "expected finite sweep bounds".into()));
+        faults.push((
+            "sweep.start_deg".into(),
+            "expected finite sweep bounds".into(),
+        ));
     } else if sw.stop_deg < sw.start_deg {
         faults.push((
             "sweep.stop_deg".into(),
@@ -178,7 +234,10 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             ),
         ));
     } else if sw.step_deg > 0.0 && (sw.stop_deg - sw.start_deg) / sw.step_deg > 100_000.0 {
-        faults.push(("sweep.step_deg".into(), "expected at most 100 000 poses".into()));
+        faults.push((
+            "sweep.step_deg".into(),
+            "expected at most 100 000 poses".into(),
+        ));
     }
     for p in Phalanx::ALL {
         let j = s.joints.get(p);
@@ -188,7 +247,10 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             ("upper_limit_deg", j.upper_limit_deg),
             ("spring_rest_deg", j.spring_rest_deg),
             ("moment_arm_slope_mm_per_deg", j.moment_arm_slope_mm_per_deg),
-            ("moment_arm_curvature_mm_per_deg2", j.moment_arm_curvature_mm_per_deg2),
+            (
+                "moment_arm_curvature_mm_per_deg2",
+                j.moment_arm_curvature_mm_per_deg2,
+            ),
         ];
         for (f, v) in finite {
             if !v.is_finite() {
@@ -204,15 +266,24 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
                 ),
             ));
         } else if j.lower_limit_deg < -170.0 || j.upper_limit_deg > 170.0 {
-            faults.push((key("upper_limit_deg"), "expected joint limits within ±170°".into()));
+            faults.push((
+                key("upper_limit_deg"),
+                "expected joint limits within ±170°".into(),
+            ));
         }
         if !(j.friction_nmm.is_finite() && j.friction_nmm >= 0.0) {
-            faults.push((key("friction_nmm"), format!("expected a number ≥ 0, found {}", j.friction_nmm)));
+            faults.push((
+                key("friction_nmm"),
+                format!("expected a number ≥ 0, found {}", j.friction_nmm),
+            ));
         }
         if !(j.antagonist_moment_arm_mm.is_finite() && j.antagonist_moment_arm_mm >= 0.0) {
             faults.push((
                 key("antagonist_moment_arm_mm"),
-                format!("expected a number ≥ 0, found {}", j.antagonist_moment_arm_mm),
+                format!(
+                    "expected a number ≥ 0, found {}",
+                    j.antagonist_moment_arm_mm
+                ),
             ));
         }
         // The actuator moment arm must stay positive over the whole range of motion.
@@ -221,7 +292,12 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             let worst = (0..=100)
                 .map(|i| {
                     let x = span * i as f64 / 100.0;
-                    (x, j.moment_arm_mm + j.moment_arm_slope_mm_per_deg * x + j.moment_arm_curvature_mm_per_deg2 * x * x)
+                    (
+                        x,
+                        j.moment_arm_mm
+                            + j.moment_arm_slope_mm_per_deg * x
+                            + j.moment_arm_curvature_mm_per_deg2 * x * x,
+                    )
                 })
                 .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
             if worst.1 < 0.05 {
@@ -237,26 +313,47 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
         }
     }
     if !s.actuator.pretension_mm.is_finite() {
-        faults.push(("actuator.pretension_mm".into(), "expected a finite number".into()));
+        faults.push((
+            "actuator.pretension_mm".into(),
+            "expected a finite number".into(),
+        ));
     }
     if !(s.antagonist.pulley_radius_mm.is_finite() && s.antagonist.pulley_radius_mm >= 0.0) {
-        faults.push(("antagonist.pulley_radius_mm".into(), "expected a number ≥ 0".into()));
+        faults.push((
+            "antagonist.pulley_radius_mm".into(),
+            "expected a number ≥ 0".into(),
+        ));
     }
     if !(s.antagonist.preload_n.is_finite() && s.antagonist.preload_n >= 0.0) {
-        faults.push(("antagonist.preload_n".into(), "expected a number ≥ 0".into()));
+        faults.push((
+            "antagonist.preload_n".into(),
+            "expected a number ≥ 0".into(),
+        ));
     }
     let ph = &s.physics;
     if ph.gravity_mm_per_s2.iter().any(|g| !g.is_finite()) {
-        faults.push(("physics.gravity_mm_per_s2".into(), "expected three finite numbers".into()));
+        faults.push((
+            "physics.gravity_mm_per_s2".into(),
+            "expected three finite numbers".into(),
+        ));
     }
     if ph.timestep_ms > 20.0 {
-        faults.push(("physics.timestep_ms".into(), format!("expected at most 20 ms, found {}", ph.timestep_ms)));
+        faults.push((
+            "physics.timestep_ms".into(),
+            format!("expected at most 20 ms, found {}", ph.timestep_ms),
+        ));
     }
     if ph.settle_steps == 0 {
-        faults.push(("physics.settle_steps".into(), "expected at least 1 step".into()));
+        faults.push((
+            "physics.settle_steps".into(),
+            "expected at least 1 step".into(),
+        ));
     }
     if ph.max_settle_steps < ph.settle_steps {
-        faults.push(("physics.max_settle_steps".into(), "expected max_settle_steps ≥ settle_steps".into()));
+        faults.push((
+            "physics.max_settle_steps".into(),
+            "expected max_settle_steps ≥ settle_steps".into(),
+        ));
     }
     let v = &s.variation;
     for (f, x) in [
@@ -265,7 +362,10 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
         ("tendon_slack_mm", v.tendon_slack_mm),
     ] {
         if !(x.is_finite() && x >= 0.0) {
-            faults.push((format!("variation.{f}"), format!("expected a standard deviation ≥ 0, found {x}")));
+            faults.push((
+                format!("variation.{f}"),
+                format!("expected a standard deviation ≥ 0, found {x}"),
+            ));
         }
     }
     faults

@@ -1,0 +1,54 @@
+//! `calibrate` recovers the curves of a known mechanism from a perturbed start, and rejects a
+//! malformed target file with the line and column at fault.
+
+mod common;
+
+use digitus::physics::{Mechanism, TargetCurves, calibrate, compare_to_target, oracle_sweep};
+use digitus::scenario::Phalanx;
+
+#[test]
+fn recovers_its_own_curves_from_a_perturbed_start() {
+    let truth = common::paper();
+    let m = Mechanism::from_scenario(&truth);
+    let target = TargetCurves::sample(0.0, 180.0, 2.0, |_| [0.0; 3]);
+    let motors: Vec<f64> = target.motor_deg.iter().map(|d| d.to_radians()).collect();
+    let q = oracle_sweep(&m, &motors).unwrap();
+    let target = TargetCurves {
+        motor_deg: target.motor_deg,
+        joints_deg: q.iter().map(|v| v.map(f64::to_degrees)).collect(),
+    };
+
+    let mut start = truth.clone();
+    for (p, f) in Phalanx::ALL.into_iter().zip([1.05, 0.95, 1.04]) {
+        let j = start.joints.get_mut(p);
+        j.spring_stiffness_nmm_per_deg *= f;
+        j.moment_arm_mm *= 2.0 - f;
+    }
+    let (before, _) = compare_to_target(&start, &target).unwrap();
+    let report = calibrate(&start, &target, 5).unwrap();
+    eprintln!("before {before:.3?}, after {:?}", report.rms_deg);
+    assert!(
+        before.iter().any(|r| *r > 1.0),
+        "the perturbation must matter: {before:?}"
+    );
+    for r in report.rms_deg {
+        assert!(r < 0.05, "calibration left {r}° RMS: {:?}", report.rms_deg);
+    }
+}
+
+#[test]
+fn malformed_target_names_line_and_column() {
+    let bad = "motor_deg,proximal_deg,medial_deg,distal_deg\n0,1,2,3\n1,1,x,3\n";
+    let err = TargetCurves::from_csv(bad, "t.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("t.csv") && err.contains("line 3") && err.contains("medial_deg"),
+        "{err}"
+    );
+    let missing = "motor_deg,proximal_deg,distal_deg\n0,1,3\n";
+    let err = TargetCurves::from_csv(missing, "t.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("medial_deg"), "{err}");
+}
