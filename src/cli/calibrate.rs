@@ -12,6 +12,8 @@ pub(crate) fn run(
     target: &Path,
     out: Option<&Path>,
     restarts: usize,
+    rounds: usize,
+    write: bool,
 ) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
     let text = std::fs::read_to_string(target)
@@ -19,7 +21,7 @@ pub(crate) fn run(
         .map_err(Failure::Input)?;
     let curves = TargetCurves::from_csv(&text, &target.display().to_string())
         .map_err(|e| Failure::Input(e.into()))?;
-    let report = calibrate(&s, &curves, restarts).map_err(|e| Failure::Other(e.into()))?;
+    let report = calibrate(&s, &curves, restarts, rounds).map_err(|e| Failure::Other(e.into()))?;
     for p in Phalanx::ALL {
         println!(
             "{:>8}: RMS {:.3}°, largest {:.3}° from the target",
@@ -28,16 +30,26 @@ pub(crate) fn run(
             report.max_deg[p.index()]
         );
     }
-    let fitted = toml::to_string_pretty(&report.scenario)
-        .context("serialising the scenario")
-        .map_err(Failure::Other)?;
-    match out {
-        Some(o) => {
+    let original = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))
+        .map_err(Failure::Input)?;
+    let fitted = digitus::scenario::rewrite(&original, &report.scenario)
+        .map_err(|e| Failure::Other(anyhow::anyhow!("{}: {e}", path.display())))?;
+    match (out, write) {
+        (Some(o), _) => {
             write_atomic(o, fitted.as_bytes()).map_err(Failure::Other)?;
             println!("wrote {}", o.display());
         }
-        None => {
-            let doc: toml::Value = toml::from_str(&fitted).expect("own output parses");
+        (None, true) => {
+            write_atomic(path, fitted.as_bytes()).map_err(Failure::Other)?;
+            println!("updated {}", path.display());
+        }
+        (None, false) => {
+            let doc: toml::Value = toml::to_string(&report.scenario)
+                .ok()
+                .and_then(|t| toml::from_str(&t).ok())
+                .context("serialising the scenario")
+                .map_err(Failure::Other)?;
             for section in ["joints", "actuator", "antagonist"] {
                 if let Some(v) = doc.get(section) {
                     let mut t = toml::Table::new();

@@ -41,12 +41,19 @@ enum Command {
         /// CSV with columns motor_deg,proximal_deg,medial_deg,distal_deg.
         #[arg(long)]
         target: PathBuf,
-        /// Write the calibrated scenario here (TOML) instead of only printing the values.
+        /// Write the calibrated scenario to this file (the input's text, comments kept, with
+        /// the fitted values replaced).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Random restarts around the scenario's values.
-        #[arg(long, default_value_t = 8)]
+        /// Update the scenario file itself in place (atomically), comments kept.
+        #[arg(long, conflicts_with = "out")]
+        write: bool,
+        /// Perturbed starts per round of the search.
+        #[arg(long, default_value_t = 11)]
         restarts: usize,
+        /// Rounds of the search, each from the best point so far.
+        #[arg(long, default_value_t = 4)]
+        rounds: usize,
     },
 }
 
@@ -78,7 +85,9 @@ pub fn main() -> ExitCode {
             target,
             out,
             restarts,
-        } => calibrate::run(&scenario, &target, out.as_deref(), restarts),
+            rounds,
+            write,
+        } => calibrate::run(&scenario, &target, out.as_deref(), restarts, rounds, write),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

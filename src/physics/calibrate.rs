@@ -118,8 +118,8 @@ pub struct CalibrationReport {
     pub max_deg: [f64; 3],
     /// Residual evaluations spent.
     pub evaluations: usize,
-    /// Final cost (sum of squared residuals) of each start, in order: the scenario's values
-    /// first, then the restarts.
+    /// Final cost (sum of squared residuals) of each start, round by round: in each round the
+    /// best point so far first, then its perturbations.
     pub attempt_costs: Vec<f64>,
 }
 
@@ -309,7 +309,7 @@ fn residuals(m: &Mechanism, target: &TargetCurves) -> Vec<f64> {
 }
 
 /// Residual evaluations one start may spend before it stops (each costs one oracle sweep).
-const EVALUATION_BUDGET: usize = 6000;
+const EVALUATION_BUDGET: usize = 20000;
 
 struct Problem<'a> {
     base: &'a Mechanism,
@@ -405,49 +405,75 @@ fn curve_stats(m: &Mechanism, target: &TargetCurves) -> Result<([f64; 3], [f64; 
 
 /// Fits the scenario's tendon and spring parameters to `target`. Friction and run-to-run
 /// variation play no part: the fit is to the friction-free equilibrium.
+///
+/// The cost surface is rough (joint stops put kinks in the curves), so the search is a basin
+/// hop: each round runs LM from the best point so far and from `restarts` perturbations of it,
+/// and the next round starts from the best of those; it ends after `rounds` rounds or when a
+/// round no longer improves the cost by 0.1 %, or once the curves are within 0.01° RMS.
 pub fn calibrate(
     s: &Scenario,
     target: &TargetCurves,
     restarts: usize,
+    rounds: usize,
 ) -> Result<CalibrationReport, PhysicsError> {
     use rayon::prelude::*;
     let base = Mechanism::from_scenario(s);
-    let start = to_params(&base);
-    // Every start is drawn from its own stream, so the result does not depend on threads.
-    let starts: Vec<[f64; N_PARAMS]> = (0..=restarts)
-        .map(|attempt| {
-            let mut p0 = start;
-            if attempt > 0 {
-                let mut r = rng::stream(s.seed, "calibrate", attempt as u64);
-                for v in p0.iter_mut() {
-                    // Perturb every bounded parameter by up to ±1 on the logistic scale.
-                    *v += r.random_range(-1.0..1.0);
+    let mut best = to_params(&base).to_vec();
+    let mut best_cost = f64::INFINITY;
+    let mut evaluations = 0;
+    let mut attempt_costs = Vec::new();
+    for round in 0..rounds.max(1) {
+        // Every start is drawn from its own stream, so the result does not depend on threads.
+        let starts: Vec<Vec<f64>> = (0..=restarts)
+            .map(|attempt| {
+                let mut p0 = best.clone();
+                if attempt > 0 {
+                    let mut r = rng::stream(
+                        s.seed,
+                        "calibrate",
+                        (round * (restarts + 1) + attempt) as u64,
+                    );
+                    // Wide perturbations first, narrower once a basin has been found.
+                    let size = if round == 0 { 1.0 } else { 0.4 };
+                    for v in p0.iter_mut() {
+                        *v += size * r.random_range(-1.0..1.0);
+                    }
                 }
-            }
-            p0
-        })
-        .collect();
-    let results: Vec<(f64, Vec<f64>, usize)> = starts
-        .par_iter()
-        .map(|p0| {
-            let problem = Problem::new(&base, target, p0);
-            let (solved, _report) = LevenbergMarquardt::new()
-                .with_patience(60)
-                .with_stepbound(1.0)
-                .minimize(problem);
-            let (cost, p) = solved.best.borrow().clone();
-            (cost, p, solved.evaluations.get())
-        })
-        .collect();
-    let evaluations = results.iter().map(|r| r.2).sum();
-    let attempt_costs: Vec<f64> = results.iter().map(|r| r.0).collect();
-    // The lowest cost wins; ties go to the earliest start.
-    let best = results
-        .into_iter()
-        .enumerate()
-        .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
-        .map(|(_, r)| r.1)
-        .ok_or_else(|| PhysicsError::Calibration("no attempt ran".into()))?;
+                p0
+            })
+            .collect();
+        let results: Vec<(f64, Vec<f64>, usize)> = starts
+            .par_iter()
+            .map(|p0| {
+                let problem = Problem::new(&base, target, p0);
+                let (solved, _report) = LevenbergMarquardt::new()
+                    .with_patience(200)
+                    .with_stepbound(1.0)
+                    .minimize(problem);
+                let (cost, p) = solved.best.borrow().clone();
+                (cost, p, solved.evaluations.get())
+            })
+            .collect();
+        evaluations += results.iter().map(|r| r.2).sum::<usize>();
+        attempt_costs.extend(results.iter().map(|r| r.0));
+        // The lowest cost wins; ties go to the earliest start.
+        let (cost, p) = results
+            .into_iter()
+            .enumerate()
+            .min_by(|a, b| a.1.0.total_cmp(&b.1.0).then(a.0.cmp(&b.0)))
+            .map(|(_, r)| (r.0, r.1))
+            .ok_or_else(|| PhysicsError::Calibration("no attempt ran".into()))?;
+        let improved = cost < best_cost * (1.0 - 1e-3);
+        if cost < best_cost {
+            best_cost = cost;
+            best = p;
+        }
+        // Good enough: the curves are within 0.01° RMS of the target.
+        let converged = best_cost <= 1e-4 * (3 * target.motor_deg.len()) as f64;
+        if converged || (!improved && round > 0) {
+            break;
+        }
+    }
     let fitted = from_params(&base, &best);
     let (rms_deg, max_deg) = curve_stats(&fitted, target)?;
     let mut scenario = s.clone();

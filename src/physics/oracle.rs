@@ -10,20 +10,13 @@ use super::mechanism::Mechanism;
 const TORQUE_TOL: f64 = 1e-12;
 const MAX_ITER: usize = 100;
 
-thread_local! {
-    /// Newton iterations spent on this thread (diagnostics for benchmarks and calibration).
-    pub static ITERATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
-}
-
 /// The equilibrium joint angles (rad) at shaft rotation `motor` (rad), starting from `start`.
 pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3], PhysicsError> {
-    ITERATIONS.with(|c| c.set(c.get() + 1));
     let lo: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
     let hi: [f64; 3] = std::array::from_fn(|i| m.joints[i].upper);
     let project = |q: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| q[i].clamp(lo[i], hi[i])) };
     let mut q = project(start);
     for _ in 0..MAX_ITER {
-        ITERATIONS.with(|c| c.set(c.get() + 1));
         // Gradient of the potential is minus the net torque.
         let tau = m.net_torques(motor, &q);
         let g: [f64; 3] = tau.map(|t| -t);

@@ -43,17 +43,26 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
         }
         motor = target;
         previous_target = target;
-        // Hold until every joint is slower than the tolerance for `settle_steps` steps.
-        let mut quiet = 0u32;
+        // Hold until every joint has moved slower than the tolerance over the last
+        // `settle_steps` steps. The rate is measured as displacement over that window, not as
+        // the instantaneous body speed, which a joint resting on its stop keeps dithering by
+        // ~1e-2 °/s around a position fixed to 1e-6° (the limit constraint's solver cycle).
+        let window = settings.settle_steps as usize;
+        let mut history: std::collections::VecDeque<[f64; 3]> = std::collections::VecDeque::with_capacity(window + 1);
         let mut steps = 0u32;
-        while steps < settings.max_settle_steps && quiet < settings.settle_steps {
+        let mut settled = false;
+        while steps < settings.max_settle_steps {
             fw.step(motor);
             steps += 1;
-            let w = fw.joint_speeds();
-            if w.iter().all(|x| x.abs() < tol) {
-                quiet += 1;
-            } else {
-                quiet = 0;
+            history.push_back(fw.joint_angles());
+            if history.len() > window {
+                let (old, new) = (history[0], history[window]);
+                let span = window as f64 * dt;
+                if (0..3).all(|i| ((new[i] - old[i]) / span).abs() < tol) {
+                    settled = true;
+                    break;
+                }
+                history.pop_front();
             }
         }
         let q = fw.joint_angles();
@@ -66,7 +75,7 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
             tension: mech.actuator_tension(motor, &q),
             antagonist_tension: mech.antagonist_tension(motor, &q),
             settle_steps: steps,
-            settled: quiet >= settings.settle_steps,
+            settled,
         });
     }
     Ok(TruthSweep { poses, closing })

@@ -285,13 +285,3 @@ impl FingerWorld {
         })
     }
 }
-
-impl FingerWorld {
-    /// Per-DoF (damping, armature, friction) as rapier holds them: for diagnostics.
-    pub fn dof_settings(&self) -> Vec<(f64, f64, f64)> {
-        let (mb, _) = self.world.multibody_joints.get(self.joints[0]).unwrap();
-        (0..mb.damping().len())
-            .map(|i| (mb.damping()[i], mb.armature()[i], mb.frictions()[i]))
-            .collect()
-    }
-}

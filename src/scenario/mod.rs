@@ -7,6 +7,7 @@
 mod error;
 mod load;
 mod model;
+mod rewrite;
 
 pub use error::ScenarioError;
 pub use load::{load_file, load_str};
@@ -14,6 +15,7 @@ pub use model::{
     Actuator, Antagonist, Base, Joint, Joints, Phalanges, PhalanxGeometry, PhysicsSettings,
     Scenario, Sweep, Variation,
 };
+pub use rewrite::rewrite;
 
 /// The three phalanges, in kinematic order from the base.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -191,10 +191,10 @@ pub struct PhysicsSettings {
     /// Speed at which the motor shaft is ramped between poses.
     #[serde(default = "PhysicsSettings::default_ramp")]
     pub ramp_deg_per_s: f64,
-    /// A pose has settled when every joint turns slower than this ...
+    /// A pose has settled when every joint has turned slower than this, on average ...
     #[serde(default = "PhysicsSettings::default_settle_speed")]
     pub settle_speed_deg_per_s: f64,
-    /// ... for this many consecutive steps.
+    /// ... over this many consecutive steps.
     #[serde(default = "PhysicsSettings::default_settle_steps")]
     pub settle_steps: u32,
     /// Give up on a pose (reported as not settled) after this many steps.
