@@ -16,7 +16,7 @@ use crate::scenario::Scenario;
 
 use super::error::PhysicsError;
 use super::mechanism::Mechanism;
-use super::oracle::oracle_sweep;
+use super::oracle::{oracle_sweep, softest_stiffness};
 
 /// Joint-angle curves against motor rotation, in degrees.
 #[derive(Clone, Debug, PartialEq)]
@@ -129,6 +129,9 @@ const MIN_ARM: f64 = 0.5e-3;
 /// Largest actuator tension the fit may need anywhere in the sweep, N: a finger tendon, not a
 /// winch cable. Beyond it a penalty residual grows.
 const MAX_TENSION: f64 = 80.0;
+/// Least stiffness of the softest motion at every pose, N·m/rad (0.5 N·mm/deg): a calibrated
+/// finger must not rest in nearly neutral poses, where the truth would hang on round-off.
+const MIN_POSE_STIFFNESS: f64 = 0.5 * 1e-3 * 180.0 / std::f64::consts::PI;
 /// Weight of the penalty on a joint turning back while the finger closes, per degree.
 const REVERSAL_WEIGHT: f64 = 30.0;
 
@@ -167,8 +170,16 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// N·mm/deg to N·m/rad.
 const NMM_PER_DEG: f64 = 1e-3 / DEG;
 
-/// The bounds of parameter `k` for a joint whose lower limit is `lower` (rad).
-fn bound(k: usize, lower: &[f64; 3]) -> Bound {
+/// What the bounds depend on: each joint's lower stop (rad) and its least hinge stiffness
+/// (N·m/rad).
+struct Limits {
+    lower: [f64; 3],
+    min_stiffness: [f64; 3],
+}
+
+/// The bounds of parameter `k`.
+fn bound(k: usize, limits: &Limits) -> Bound {
+    let lower = &limits.lower;
     match k {
         // Actuator pretension: ±3 mm of tendon at zero shaft rotation.
         15 => Bound {
@@ -207,10 +218,12 @@ fn bound(k: usize, lower: &[f64; 3]) -> Bound {
                     hi: 10e-3,
                     log: false,
                 },
-                // Hinge stiffness 0.02–5 N·mm/deg.
+                // Hinge stiffness: at least enough that gravity alone would not turn the joint
+                // more than 10° (softer springs leave the tendon-constrained motion nearly
+                // neutral under gravity), at most 10 N·mm/deg.
                 3 => Bound {
-                    lo: 0.02 * NMM_PER_DEG,
-                    hi: 5.0 * NMM_PER_DEG,
+                    lo: limits.min_stiffness[joint],
+                    hi: 10.0 * NMM_PER_DEG,
                     log: true,
                 },
                 // Spring rest: up to 150° below the lower stop (a preload towards extension).
@@ -224,8 +237,16 @@ fn bound(k: usize, lower: &[f64; 3]) -> Bound {
     }
 }
 
-fn lowers(m: &Mechanism) -> [f64; 3] {
-    std::array::from_fn(|i| m.joints[i].lower)
+fn lowers(m: &Mechanism) -> Limits {
+    // The largest gravity torque about hinge i: every mass beyond it at full lever arm.
+    let g = m.gravity.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let min_stiffness = std::array::from_fn(|i| {
+        let torque: f64 = (i..3)
+            .map(|j| m.masses[j] * g * (m.lengths[i..j].iter().sum::<f64>() + m.com[j]))
+            .sum();
+        (torque / (10.0 * DEG)).max(0.01 * NMM_PER_DEG)
+    });
+    Limits { lower: std::array::from_fn(|i| m.joints[i].lower), min_stiffness }
 }
 
 /// Maps a mechanism to the unbounded parameter vector.
@@ -287,6 +308,8 @@ fn residuals(m: &Mechanism, target: &TargetCurves) -> Vec<f64> {
                     out.push(qk[i].to_degrees() - tk[i]);
                 }
                 peak_tension = peak_tension.max(m.actuator_tension(motor, qk));
+                let k = softest_stiffness(m, motor, qk);
+                out.push(10.0 * (1.0 - k / MIN_POSE_STIFFNESS).max(0.0));
             }
             // A closing finger does not open a joint on the way (the paper's curves are
             // monotone): penalise any joint turning back between consecutive target angles.
@@ -296,7 +319,7 @@ fn residuals(m: &Mechanism, target: &TargetCurves) -> Vec<f64> {
                 }
             }
         }
-        Err(_) => out.extend(std::iter::repeat_n(1e3, 6 * motors.len() - 3)),
+        Err(_) => out.extend(std::iter::repeat_n(1e3, 7 * motors.len() - 3)),
     }
     out.push(10.0 * (peak_tension - MAX_TENSION).max(0.0));
     for j in &m.joints {

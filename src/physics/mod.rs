@@ -17,7 +17,7 @@ mod world;
 pub use calibrate::{CalibrationReport, TargetCurves, calibrate, compare_to_target};
 pub use error::PhysicsError;
 pub use mechanism::{JointModel, Mechanism};
-pub use oracle::{equilibrium, oracle_sweep};
+pub use oracle::{equilibrium, oracle_sweep, softest_stiffness};
 pub use run::RunConditions;
 pub use sweep::simulate_sweep;
 pub use truth::{LinkPose, TruthPose, TruthSweep};

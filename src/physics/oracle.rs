@@ -32,20 +32,7 @@ pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3
         if gnorm < TORQUE_TOL {
             return Ok(q);
         }
-        // Hessian by central differences of the analytic gradient.
-        let mut h = [[0.0; 3]; 3];
-        for j in 0..3 {
-            let step = 1e-7;
-            let mut a = q;
-            let mut b = q;
-            a[j] += step;
-            b[j] -= step;
-            let ta = m.net_torques(motor, &a);
-            let tb = m.net_torques(motor, &b);
-            for i in 0..3 {
-                h[i][j] = -(ta[i] - tb[i]) / (2.0 * step);
-            }
-        }
+        let h = hessian(m, motor, &q);
         let idx: Vec<usize> = (0..3).filter(|&i| free[i]).collect();
         let mut d;
         let mut lambda = 0.0;
@@ -101,6 +88,41 @@ pub fn equilibrium(m: &Mechanism, motor: f64, start: [f64; 3]) -> Result<[f64; 3
         motor_deg: motor.to_degrees(),
         reason: format!("no convergence in {MAX_ITER} iterations"),
     })
+}
+
+/// Hessian of the potential by central differences of the analytic torques, N·m/rad.
+fn hessian(m: &Mechanism, motor: f64, q: &[f64; 3]) -> [[f64; 3]; 3] {
+    let mut h = [[0.0; 3]; 3];
+    for j in 0..3 {
+        let step = 1e-7;
+        let mut a = *q;
+        let mut b = *q;
+        a[j] += step;
+        b[j] -= step;
+        let ta = m.net_torques(motor, &a);
+        let tb = m.net_torques(motor, &b);
+        for i in 0..3 {
+            h[i][j] = -(ta[i] - tb[i]) / (2.0 * step);
+        }
+    }
+    h
+}
+
+/// The stiffness of the softest motion the finger can make at an equilibrium `q`: the least
+/// eigenvalue of the potential's Hessian over the joints not resting on a stop, N·m/rad
+/// (infinite when every joint is on a stop). Near zero, the pose is nearly neutral: the
+/// smallest disturbance moves it far.
+pub fn softest_stiffness(m: &Mechanism, motor: f64, q: &[f64; 3]) -> f64 {
+    let free: Vec<usize> = (0..3)
+        .filter(|&i| q[i] > m.joints[i].lower + 1e-9 && q[i] < m.joints[i].upper - 1e-9)
+        .collect();
+    if free.is_empty() {
+        return f64::INFINITY;
+    }
+    let h = hessian(m, motor, q);
+    let n = free.len();
+    let block = nalgebra::DMatrix::from_fn(n, n, |r, c| 0.5 * (h[free[r]][free[c]] + h[free[c]][free[r]]));
+    block.symmetric_eigenvalues().min()
 }
 
 /// Solves (H + λI) d = −g on the free indices; None if the system is not positive definite.

@@ -216,7 +216,7 @@ impl PhysicsSettings {
         0.005
     }
     fn default_settle_steps() -> u32 {
-        10
+        100
     }
     fn default_max_steps() -> u32 {
         20_000
