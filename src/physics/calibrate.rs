@@ -246,7 +246,10 @@ fn lowers(m: &Mechanism) -> Limits {
             .sum();
         (torque / (10.0 * DEG)).max(0.01 * NMM_PER_DEG)
     });
-    Limits { lower: std::array::from_fn(|i| m.joints[i].lower), min_stiffness }
+    Limits {
+        lower: std::array::from_fn(|i| m.joints[i].lower),
+        min_stiffness,
+    }
 }
 
 /// Maps a mechanism to the unbounded parameter vector.

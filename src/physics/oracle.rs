@@ -121,7 +121,9 @@ pub fn softest_stiffness(m: &Mechanism, motor: f64, q: &[f64; 3]) -> f64 {
     }
     let h = hessian(m, motor, q);
     let n = free.len();
-    let block = nalgebra::DMatrix::from_fn(n, n, |r, c| 0.5 * (h[free[r]][free[c]] + h[free[c]][free[r]]));
+    let block = nalgebra::DMatrix::from_fn(n, n, |r, c| {
+        0.5 * (h[free[r]][free[c]] + h[free[c]][free[r]])
+    });
     block.symmetric_eigenvalues().min()
 }
 

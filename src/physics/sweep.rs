@@ -9,6 +9,9 @@ use super::run::RunConditions;
 use super::truth::{TruthPose, TruthSweep};
 use super::world::FingerWorld;
 
+/// A joint within this angle of a stop counts as resting on it (rad; 0.001°).
+const STOP_BAND: f64 = 1e-3 * std::f64::consts::PI / 180.0;
+
 /// Simulates one acquisition run of the scenario's sweep under `run`'s conditions.
 pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, PhysicsError> {
     let nominal = Mechanism::from_scenario(s);
@@ -43,22 +46,34 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
         }
         motor = target;
         previous_target = target;
-        // Hold until every joint has moved slower than the tolerance over the last
-        // `settle_steps` steps. The rate is measured as displacement over that window, not as
-        // the instantaneous body speed, which a joint resting on its stop keeps dithering by
-        // ~1e-2 °/s around a position fixed to 1e-6° (the limit constraint's solver cycle).
+        // Hold until, over the last `settle_steps` steps, every joint has moved slower than the
+        // tolerance on average and never faster than ten times it. The average is taken as
+        // displacement over the window: a joint resting on its stop keeps dithering by ~1e-2 °/s
+        // around a position fixed to 1e-6° (the limit constraint's solver cycle), which the
+        // instantaneous speed alone would never let pass; the peak speed of the joints that are
+        // off their stops keeps a slow oscillation that happens to return near its start from
+        // passing.
         let window = settings.settle_steps as usize;
-        let mut history: std::collections::VecDeque<[f64; 3]> = std::collections::VecDeque::with_capacity(window + 1);
+        let mut history: std::collections::VecDeque<([f64; 3], [f64; 3])> =
+            std::collections::VecDeque::with_capacity(window + 1);
         let mut steps = 0u32;
         let mut settled = false;
         while steps < settings.max_settle_steps {
             fw.step(motor);
             steps += 1;
-            history.push_back(fw.joint_angles());
+            history.push_back((fw.joint_angles(), fw.joint_speeds()));
             if history.len() > window {
-                let (old, new) = (history[0], history[window]);
+                let (old, new) = (history[0].0, history[window].0);
                 let span = window as f64 * dt;
-                if (0..3).all(|i| ((new[i] - old[i]) / span).abs() < tol) {
+                let slow = (0..3).all(|i| ((new[i] - old[i]) / span).abs() < tol);
+                let on_stop: [bool; 3] = std::array::from_fn(|i| {
+                    let j = &mech.joints[i];
+                    (new[i] - j.lower).abs() < STOP_BAND || (new[i] - j.upper).abs() < STOP_BAND
+                });
+                let calm = history
+                    .iter()
+                    .all(|h| (0..3).all(|i| on_stop[i] || h.1[i].abs() < 10.0 * tol));
+                if slow && calm {
                     settled = true;
                     break;
                 }

@@ -16,6 +16,11 @@ use super::error::PhysicsError;
 use super::mechanism::Mechanism;
 use super::truth::LinkPose;
 
+/// Damping ratio of the numerical joint damping against the softest hinge spring. Well below
+/// critical: the tendon couples the joints, so the slow modes see several joints' damping, and
+/// an overdamped slow mode creeps for seconds against pin friction.
+const DAMPING_RATIO: f64 = 0.2;
+
 /// The angular-z DoF of a revolute joint in rapier's spatial layout is its only free DoF.
 pub struct FingerWorld {
     pub world: PhysicsWorld,
@@ -49,7 +54,7 @@ impl FingerWorld {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(mech.gravity[0], mech.gravity[1], mech.gravity[2]);
         world.integration_parameters.dt = dt;
-        world.integration_parameters.num_solver_iterations = 8;
+        world.integration_parameters.num_solver_iterations = 16;
         let along_x = Vector::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
 
         let base = world.insert_body(RigidBodyBuilder::fixed());
@@ -164,7 +169,7 @@ impl FingerWorld {
     fn configure_dofs(&mut self, dt: f64) -> Result<(), PhysicsError> {
         let k_stiff = self.mech.stiffest_mode();
         let armature = 4.0 * k_stiff * dt * dt;
-        let damping = 2.0 * (self.mech.softest_mode() * armature).sqrt();
+        let damping = 2.0 * DAMPING_RATIO * (self.mech.softest_mode() * armature).sqrt();
         // Critical damping of the stretch mode: c·|r|² = 2·sqrt(k_t·|r|²·a), with
         // |r|² ≈ k_stiff / k_t (the tendon dominates the stiffest mode).
         let arms2 = (k_stiff / self.mech.tendon_stiffness).max(1e-12);

@@ -213,7 +213,7 @@ impl PhysicsSettings {
         180.0
     }
     fn default_settle_speed() -> f64 {
-        0.005
+        0.02
     }
     fn default_settle_steps() -> u32 {
         100
