@@ -4,6 +4,7 @@
 //! Data flows one way: [`scenario`] → [`physics`] → instrument → reconstruct → score → report.
 //! The library never prints; the `digitus` binary (`src/main.rs`, `src/cli/`) does.
 
+pub mod instrument;
 pub mod paper;
 pub mod physics;
 pub mod rng;

@@ -2,6 +2,7 @@
 //! file, the place and what was expected.
 
 mod calibrate;
+mod scan;
 mod truth;
 mod validate;
 
@@ -32,6 +33,24 @@ enum Command {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+    },
+    /// Scan one pose with a synthetic instrument and write the cloud as PLY (mm, instrument
+    /// frame) with FILE.truth.json beside it.
+    Scan {
+        scenario: PathBuf,
+        /// laser or white_light.
+        #[arg(long)]
+        instrument: String,
+        /// Motor angle of the pose: one of the sweep's angles.
+        #[arg(long = "motor-deg")]
+        motor_deg: f64,
+        #[arg(long)]
+        seed: Option<u64>,
+        /// ASCII PLY instead of binary little-endian.
+        #[arg(long)]
+        ascii: bool,
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Check a scenario file: exit 0 if valid, 2 if not.
     Validate { scenario: PathBuf },
@@ -80,6 +99,14 @@ pub fn main() -> ExitCode {
             json,
         } => truth::run(&scenario, seed, json),
         Command::Validate { scenario } => validate::run(&scenario),
+        Command::Scan {
+            scenario,
+            instrument,
+            motor_deg,
+            seed,
+            ascii,
+            out,
+        } => scan::run(&scenario, &instrument, motor_deg, seed, ascii, &out),
         Command::Calibrate {
             scenario,
             target,

@@ -368,6 +368,132 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             ));
         }
     }
+    let ins = &s.instruments;
+    let mut nonneg = |key: &str, v: f64| {
+        if !(v.is_finite() && v >= 0.0) {
+            faults.push((
+                format!("instruments.{key}"),
+                format!("expected a number ≥ 0, found {v}"),
+            ));
+        }
+    };
+    let l = &ins.laser;
+    for (k, v) in [
+        ("laser.range_noise_mm", l.range_noise_mm),
+        ("laser.incidence_noise_gain", l.incidence_noise_gain),
+        ("laser.outlier_range_mm", l.outlier_range_mm),
+        ("laser.resolution_mm", l.resolution_mm),
+        ("laser.hinge_band_mm", l.hinge_band_mm),
+        ("laser.frame_jitter_deg", l.frame_jitter_deg),
+        ("laser.frame_jitter_mm", l.frame_jitter_mm),
+    ] {
+        nonneg(k, v);
+    }
+    let w = &ins.white_light;
+    for (k, v) in [
+        ("white_light.range_noise_mm", w.range_noise_mm),
+        ("white_light.incidence_noise_gain", w.incidence_noise_gain),
+        ("white_light.outlier_range_mm", w.outlier_range_mm),
+        ("white_light.resolution_mm", w.resolution_mm),
+        ("white_light.edge_band_px", w.edge_band_px),
+        ("white_light.colour_noise", w.colour_noise),
+        ("white_light.baseline_mm", w.baseline_mm),
+        ("white_light.frame_jitter_deg", w.frame_jitter_deg),
+        ("white_light.frame_jitter_mm", w.frame_jitter_mm),
+        ("white_light.background_fraction", w.background_fraction),
+    ] {
+        nonneg(k, v);
+    }
+    let c = &ins.inclinometer;
+    for (k, v) in [
+        ("inclinometer.mass_g", c.mass_g),
+        ("inclinometer.noise_deg", c.noise_deg),
+        ("inclinometer.bias_deg", c.bias_deg),
+        ("inclinometer.misalignment_deg", c.misalignment_deg),
+        ("inclinometer.resolution_deg", c.resolution_deg),
+    ] {
+        nonneg(k, v);
+    }
+    for (k, v) in [
+        ("laser.outlier_fraction", l.outlier_fraction),
+        ("white_light.outlier_fraction", w.outlier_fraction),
+    ] {
+        if !(0.0..=1.0).contains(&v) {
+            faults.push((
+                format!("instruments.{k}"),
+                format!("expected a fraction in [0, 1], found {v}"),
+            ));
+        }
+    }
+    for (k, v) in [
+        ("laser.grazing_dropout_deg", l.grazing_dropout_deg),
+        ("white_light.grazing_dropout_deg", w.grazing_dropout_deg),
+    ] {
+        if !(0.0..90.0).contains(&v) {
+            faults.push((
+                format!("instruments.{k}"),
+                format!("expected an angle in [0, 90), found {v}"),
+            ));
+        }
+    }
+    let widest = Phalanx::ALL
+        .iter()
+        .map(|p| s.phalanges.get(*p).radius_mm)
+        .fold(0.0, f64::max);
+    if !(l.standoff_mm > widest) {
+        faults.push((
+            "instruments.laser.standoff_mm".into(),
+            format!("expected more than the widest phalanx radius ({widest} mm), found {}: the scanner would be inside the finger", l.standoff_mm),
+        ));
+    }
+    if l.passes == 0 {
+        faults.push((
+            "instruments.laser.passes".into(),
+            "expected at least 1 pass: zero rays".into(),
+        ));
+    }
+    for (k, v) in [
+        ("laser.line_pitch_mm", l.line_pitch_mm),
+        ("laser.point_pitch_mm", l.point_pitch_mm),
+        ("laser.line_half_length_mm", l.line_half_length_mm),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            faults.push((
+                format!("instruments.{k}"),
+                format!("expected a number > 0, found {v}: zero rays"),
+            ));
+        }
+    }
+    if !(w.working_distance_mm.is_finite() && w.working_distance_mm > 100.0) {
+        faults.push((
+            "instruments.white_light.working_distance_mm".into(),
+            format!(
+                "expected more than 100 mm (§3.1: 30–40 cm), found {}",
+                w.working_distance_mm
+            ),
+        ));
+    }
+    if !(w.field_of_view_mm.is_finite() && w.field_of_view_mm > 0.0) {
+        faults.push((
+            "instruments.white_light.field_of_view_mm".into(),
+            "expected a number > 0".into(),
+        ));
+    }
+    if w.pixel_step == 0 || w.pixels[0] == 0 || w.pixels[1] == 0 {
+        faults.push((
+            "instruments.white_light.pixel_step".into(),
+            "expected pixels and pixel_step ≥ 1: zero rays".into(),
+        ));
+    }
+    if !(0.0..=1.0).contains(&c.position) {
+        faults.push((
+            "instruments.inclinometer.position".into(),
+            format!(
+                "expected a fraction of the phalanx length in [0, 1], found {}",
+                c.position
+            ),
+        ));
+    }
     faults
 }
 

@@ -12,8 +12,8 @@ mod rewrite;
 pub use error::ScenarioError;
 pub use load::{load_file, load_str};
 pub use model::{
-    Actuator, Antagonist, Base, Joint, Joints, Phalanges, PhalanxGeometry, PhysicsSettings,
-    Scenario, Sweep, Variation,
+    Actuator, Antagonist, Base, Inclinometer, Instruments, Joint, Joints, LaserArm, Phalanges,
+    PhalanxGeometry, PhysicsSettings, Scenario, Sweep, Table, Variation, WhiteLight,
 };
 pub use rewrite::rewrite;
 

@@ -301,4 +301,194 @@ pub struct Scenario {
     pub physics: PhysicsSettings,
     #[serde(default)]
     pub variation: Variation,
+    #[serde(default)]
+    pub instruments: Instruments,
+}
+
+/// The synthetic instruments. Every default is an assumption unless a source is given.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Instruments {
+    #[serde(default)]
+    pub laser: LaserArm,
+    #[serde(default)]
+    pub white_light: WhiteLight,
+    #[serde(default)]
+    pub inclinometer: Inclinometer,
+    #[serde(default)]
+    pub table: Table,
+}
+
+/// Instrument 1: a laser line scanner on a measuring arm (ROMER Absolute Arm, §3.1).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LaserArm {
+    /// Distance from the scanner to the phalanx axis. §3.1: "a few centimetres".
+    pub standoff_mm: f64,
+    /// Passes from evenly spaced directions around each phalanx.
+    pub passes: u32,
+    /// Spacing of the scan lines along the phalanx axis.
+    pub line_pitch_mm: f64,
+    /// Spacing of the points along one laser line.
+    pub point_pitch_mm: f64,
+    /// Half-length of the laser line (the stripe is wider than the phalanx).
+    pub line_half_length_mm: f64,
+    /// Range noise along the ray at normal incidence, 1σ. Portable-arm scanners are quoted at
+    /// tens of µm (2σ); 0.01 mm is an assumption (field notes: the paper's 0.001 mm is a
+    /// resolution, not an accuracy).
+    pub range_noise_mm: f64,
+    /// Growth of the range noise with incidence θ: σ(θ) = σ₀·(1 + gain·tan²θ) (after the
+    /// θ²-type terms of structured-light models, Nguyen et al. 2012).
+    pub incidence_noise_gain: f64,
+    /// Incidence beyond which returns start to drop out; all are lost at 90°.
+    pub grazing_dropout_deg: f64,
+    /// Share of returns replaced by outliers, and how far along the ray they scatter.
+    pub outlier_fraction: f64,
+    pub outlier_range_mm: f64,
+    /// Quantisation of the coordinates. §3.1: 0.001 mm.
+    pub resolution_mm: f64,
+    /// Width of the band of neighbouring-phalanx points each cloud keeps near a hinge
+    /// (operators crop the clouds by hand).
+    pub hinge_band_mm: f64,
+    /// Placement of the arm's reference frame: random rotation (1σ, degrees) and offset
+    /// (1σ, mm) about its nominal pose, drawn once per sweep.
+    pub frame_jitter_deg: f64,
+    pub frame_jitter_mm: f64,
+}
+
+impl Default for LaserArm {
+    fn default() -> Self {
+        LaserArm {
+            standoff_mm: 40.0,
+            passes: 6,
+            line_pitch_mm: 0.5,
+            point_pitch_mm: 0.2,
+            line_half_length_mm: 10.0,
+            range_noise_mm: 0.01,
+            incidence_noise_gain: 1.0,
+            grazing_dropout_deg: 75.0,
+            outlier_fraction: 0.0005,
+            outlier_range_mm: 1.0,
+            resolution_mm: 0.001,
+            hinge_band_mm: 1.5,
+            frame_jitter_deg: 5.0,
+            frame_jitter_mm: 20.0,
+        }
+    }
+}
+
+/// Instrument 2: a white-light stereo system with two 8-megapixel cameras (AICON
+/// MoveInspect XR8, §3.1), one viewpoint 30–40 cm away.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct WhiteLight {
+    /// Distance from the camera pair's midpoint to the finger. §3.1: 30–40 cm.
+    pub working_distance_mm: f64,
+    /// Distance between the two cameras.
+    pub baseline_mm: f64,
+    /// Viewing direction: azimuth about the base z axis and elevation out of the flexion
+    /// plane, of the direction from the finger to the cameras.
+    pub azimuth_deg: f64,
+    pub elevation_deg: f64,
+    /// Sensor size in pixels: 8 MP.
+    pub pixels: [u32; 2],
+    /// Width of the field of view at the working distance.
+    pub field_of_view_mm: f64,
+    /// Use every n-th pixel in each direction (the delivered cloud is thinned).
+    pub pixel_step: u32,
+    /// Range noise along the ray at the working distance (1σ); grows with the square of depth.
+    pub range_noise_mm: f64,
+    pub incidence_noise_gain: f64,
+    pub grazing_dropout_deg: f64,
+    pub outlier_fraction: f64,
+    pub outlier_range_mm: f64,
+    /// Share of background points scattered over the field of view (table texture, spray).
+    pub background_fraction: f64,
+    /// Quantisation of the coordinates. §3.1: 0.1 mm.
+    pub resolution_mm: f64,
+    /// Width of the mixed-colour band along every edge of the image, pixels.
+    pub edge_band_px: f64,
+    /// Colour noise, 1σ per channel (0–255).
+    pub colour_noise: f64,
+    /// Paint of the proximal, medial and distal phalanges, the base and the table.
+    pub colours: [[u8; 3]; 5],
+    pub frame_jitter_deg: f64,
+    pub frame_jitter_mm: f64,
+}
+
+impl Default for WhiteLight {
+    fn default() -> Self {
+        WhiteLight {
+            working_distance_mm: 350.0,
+            baseline_mm: 200.0,
+            azimuth_deg: 0.0,
+            elevation_deg: 80.0,
+            pixels: [3296, 2472],
+            field_of_view_mm: 260.0,
+            pixel_step: 3,
+            range_noise_mm: 0.03,
+            incidence_noise_gain: 1.0,
+            grazing_dropout_deg: 70.0,
+            outlier_fraction: 0.001,
+            outlier_range_mm: 3.0,
+            background_fraction: 0.0,
+            resolution_mm: 0.1,
+            edge_band_px: 1.5,
+            colour_noise: 6.0,
+            colours: [
+                [220, 40, 40],
+                [40, 180, 60],
+                [40, 80, 220],
+                [200, 200, 200],
+                [30, 30, 30],
+            ],
+            frame_jitter_deg: 3.0,
+            frame_jitter_mm: 10.0,
+        }
+    }
+}
+
+/// The inclinometer (Dytran 7546A1 MEMS, §5), moved from phalanx to phalanx.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Inclinometer {
+    /// Mass of the sensor and its clamp, loading the phalanx it is on. Assumption.
+    pub mass_g: f64,
+    /// Where it sits along the phalanx, as a fraction of the hinge-to-hinge length.
+    pub position: f64,
+    /// Reading noise, 1σ.
+    pub noise_deg: f64,
+    /// Zero bias of one mounting, 1σ (1 mg ≈ 0.057° near level, field notes).
+    pub bias_deg: f64,
+    /// Misalignment of one mounting on the phalanx, 1σ.
+    pub misalignment_deg: f64,
+    /// Resolution of the reading.
+    pub resolution_deg: f64,
+}
+
+impl Default for Inclinometer {
+    fn default() -> Self {
+        Inclinometer {
+            mass_g: 4.0,
+            position: 0.5,
+            noise_deg: 0.05,
+            bias_deg: 0.06,
+            misalignment_deg: 0.3,
+            resolution_deg: 0.01,
+        }
+    }
+}
+
+/// The table the rig stands on: a plane behind the finger as the white-light cameras see it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Table {
+    /// Distance of the table plane from the flexion plane, on the side away from the cameras.
+    pub offset_mm: f64,
+}
+
+impl Default for Table {
+    fn default() -> Self {
+        Table { offset_mm: 40.0 }
+    }
 }

@@ -1,0 +1,86 @@
+//! An instrument's reference frame: where its coordinates are measured from. Fixed for a whole
+//! sweep (paper Figs. 4–5: every pose of one instrument overlaps in one frame).
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use rapier3d_f64::glamx::{DQuat, DVec3};
+
+/// The rigid transform from the instrument frame to the finger's base frame, mm. The
+/// instrument frame's z axis is its observation direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InstrumentFrame {
+    /// Rotation taking instrument axes to base axes.
+    pub rotation: DQuat,
+    /// Origin of the instrument frame in the base frame, mm.
+    pub origin: DVec3,
+}
+
+impl InstrumentFrame {
+    /// A frame at `origin` whose z axis is `observation` (unit, base frame) and whose x axis
+    /// is as close as possible to `x_hint`.
+    pub fn looking(origin: DVec3, observation: DVec3, x_hint: DVec3) -> Self {
+        let z = observation.normalize();
+        let mut x = (x_hint - z * x_hint.dot(z)).normalize_or_zero();
+        if x.length_squared() < 0.5 {
+            x = z.any_orthonormal_vector();
+        }
+        let y = z.cross(x);
+        let m = rapier3d_f64::glamx::DMat3::from_cols(x, y, z);
+        InstrumentFrame {
+            rotation: DQuat::from_mat3(&m).normalize(),
+            origin,
+        }
+    }
+
+    /// Perturbs the frame by a random rotation (1σ `deg` about a random axis) and offset (1σ
+    /// `mm` per axis): where the instrument happened to be set up.
+    pub fn jittered(self, deg: f64, mm: f64, rng: &mut impl Rng) -> Self {
+        let mut out = self;
+        if deg > 0.0 {
+            let n = Normal::new(0.0, 1.0).unwrap();
+            let axis = DVec3::new(n.sample(rng), n.sample(rng), n.sample(rng)).normalize_or_zero();
+            let angle = Normal::new(0.0, deg.to_radians()).unwrap().sample(rng);
+            if axis.length_squared() > 0.5 {
+                out.rotation = (DQuat::from_axis_angle(axis, angle) * out.rotation).normalize();
+            }
+        }
+        if mm > 0.0 {
+            let n = Normal::new(0.0, mm).unwrap();
+            out.origin += DVec3::new(n.sample(rng), n.sample(rng), n.sample(rng));
+        }
+        out
+    }
+
+    /// Base-frame point to instrument frame.
+    pub fn to_instrument(&self, p: DVec3) -> DVec3 {
+        self.rotation.inverse() * (p - self.origin)
+    }
+
+    /// Base-frame direction to instrument frame.
+    pub fn dir_to_instrument(&self, v: DVec3) -> DVec3 {
+        self.rotation.inverse() * v
+    }
+
+    /// Instrument-frame point to base frame.
+    pub fn to_base(&self, p: DVec3) -> DVec3 {
+        self.rotation * p + self.origin
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn looking_puts_z_along_the_observation_direction_and_round_trips() {
+        let f = InstrumentFrame::looking(
+            DVec3::new(10.0, 20.0, 300.0),
+            DVec3::new(0.0, 0.1, -1.0),
+            DVec3::X,
+        );
+        let z_in_base = f.rotation * DVec3::Z;
+        assert!((z_in_base - DVec3::new(0.0, 0.1, -1.0).normalize()).length() < 1e-12);
+        let p = DVec3::new(3.0, -4.0, 5.0);
+        assert!((f.to_base(f.to_instrument(p)) - p).length() < 1e-12);
+    }
+}

@@ -1,0 +1,73 @@
+//! The inclinometer (§5): moved from phalanx to phalanx, one physical sweep per mounting, its
+//! own mass loading the phalanx it is on.
+
+use rand_distr::{Distribution, Normal};
+
+use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
+use crate::rng;
+use crate::scenario::{Phalanx, Scenario};
+
+use super::error::InstrumentError;
+
+/// One mounting's sweep and readings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InclinometerRun {
+    pub mounting: Phalanx,
+    /// The physical sweep with the sensor on the phalanx (truth, for scoring).
+    pub sweep: TruthSweep,
+    /// The inclination read at each pose, degrees; None where gravity has no component in the
+    /// flexion plane.
+    pub readings_deg: Vec<Option<f64>>,
+    /// This mounting's bias and misalignment, degrees (truth).
+    pub bias_deg: f64,
+    pub misalignment_deg: f64,
+}
+
+/// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
+pub fn read_inclinometer(
+    s: &Scenario,
+    seed: u64,
+    mounting: Phalanx,
+) -> Result<InclinometerRun, InstrumentError> {
+    let cfg = &s.instruments.inclinometer;
+    let name = format!("inclinometer/{}", mounting.name());
+    let mut run = RunConditions::draw(s, seed, &name);
+    let j = mounting.index();
+    run.added_masses[j] = (
+        cfg.mass_g * 1e-3,
+        cfg.position * s.phalanges.get(mounting).length_mm * 1e-3,
+    );
+    let sweep = simulate_sweep(s, &run)?;
+    let mut r = rng::stream(seed, &format!("instrument/{name}"), 0);
+    let draw = |sd: f64, r: &mut rand_chacha::ChaCha12Rng| {
+        if sd > 0.0 {
+            Normal::new(0.0, sd).unwrap().sample(r)
+        } else {
+            0.0
+        }
+    };
+    let bias_deg = draw(cfg.bias_deg, &mut r);
+    let misalignment_deg = draw(cfg.misalignment_deg, &mut r);
+    let readings_deg = sweep
+        .poses
+        .iter()
+        .map(|p| {
+            let noise = draw(cfg.noise_deg, &mut r);
+            p.inclinations.map(|inc| {
+                let v = inc[j].to_degrees() + misalignment_deg + bias_deg + noise;
+                if cfg.resolution_deg > 0.0 {
+                    (v / cfg.resolution_deg).round() * cfg.resolution_deg
+                } else {
+                    v
+                }
+            })
+        })
+        .collect();
+    Ok(InclinometerRun {
+        mounting,
+        sweep,
+        readings_deg,
+        bias_deg,
+        misalignment_deg,
+    })
+}

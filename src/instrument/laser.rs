@@ -1,0 +1,150 @@
+//! Instrument 1: a laser line scanner on a measuring arm, a few centimetres from the surface.
+//! The operator sweeps each phalanx from several directions; the arm delivers one cloud per
+//! phalanx, in the arm's frame, and each keeps a band of the neighbouring bodies near its
+//! hinges (the operators crop by hand).
+
+use rand::Rng;
+use rapier3d_f64::glamx::DVec3;
+
+use crate::scenario::LaserArm;
+
+use super::error::InstrumentError;
+use super::frame::InstrumentFrame;
+use super::noise::{RangeNoise, quantise};
+use super::scene::{Body, Scene};
+
+/// Where a delivered point came from: kept for scoring and tests, never for reconstruction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointTruth {
+    /// The noiseless hit, base frame, mm.
+    pub hit: DVec3,
+    pub normal: DVec3,
+    pub body: Body,
+    /// Position of the scanner for this return, base frame, mm.
+    pub viewpoint: DVec3,
+}
+
+/// One laser acquisition of one pose: three per-phalanx clouds in the arm's frame, mm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaserScan {
+    pub clouds: [Vec<DVec3>; 3],
+    pub truth: [Vec<PointTruth>; 3],
+    /// Rays cast for this scan.
+    pub rays: usize,
+}
+
+/// Checks the arm's settings before any ray is cast.
+pub fn check_laser(cfg: &LaserArm, scene: &Scene) -> Result<(), InstrumentError> {
+    let bad = |m: String| {
+        Err(InstrumentError::Placement {
+            instrument: "laser",
+            message: m,
+        })
+    };
+    let widest = scene.axes.iter().map(|a| a.radius).fold(0.0, f64::max);
+    if !(cfg.standoff_mm > widest) {
+        return bad(format!(
+            "standoff_mm = {} puts the scanner inside the finger (the widest phalanx has radius {widest} mm)",
+            cfg.standoff_mm
+        ));
+    }
+    if cfg.passes == 0
+        || !(cfg.line_pitch_mm > 0.0)
+        || !(cfg.point_pitch_mm > 0.0)
+        || !(cfg.line_half_length_mm > 0.0)
+    {
+        return Err(InstrumentError::NoRays {
+            instrument: "laser",
+            message: format!(
+                "passes = {}, line_pitch_mm = {}, point_pitch_mm = {}, line_half_length_mm = {}: expected ≥ 1 pass and positive pitches and length",
+                cfg.passes, cfg.line_pitch_mm, cfg.point_pitch_mm, cfg.line_half_length_mm
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Scans the posed finger. Points are expressed in `frame`.
+pub fn scan_laser(
+    cfg: &LaserArm,
+    scene: &Scene,
+    frame: &InstrumentFrame,
+    rng: &mut impl Rng,
+) -> Result<LaserScan, InstrumentError> {
+    check_laser(cfg, scene)?;
+    let noise = RangeNoise {
+        sigma_mm: cfg.range_noise_mm,
+        incidence_gain: cfg.incidence_noise_gain,
+        dropout_from: cfg.grazing_dropout_deg.to_radians(),
+        outlier_fraction: cfg.outlier_fraction,
+        outlier_range_mm: cfg.outlier_range_mm,
+    };
+    let mut clouds: [Vec<DVec3>; 3] = Default::default();
+    let mut truth: [Vec<PointTruth>; 3] = Default::default();
+    let mut rays = 0usize;
+    let n_points = (cfg.line_half_length_mm / cfg.point_pitch_mm).floor() as i64;
+    for j in 0..3 {
+        let ax = scene.axes[j];
+        let a = ax.direction();
+        let e1 = DVec3::Z;
+        let e2 = a.cross(e1).normalize();
+        let margin = cfg.hinge_band_mm + 1.0;
+        let n_lines = ((ax.length() + 2.0 * margin) / cfg.line_pitch_mm).ceil() as usize;
+        for k in 0..cfg.passes {
+            let phi = std::f64::consts::TAU * k as f64 / cfg.passes as f64;
+            let n = e1 * phi.cos() + e2 * phi.sin();
+            let t = a.cross(n);
+            for line in 0..=n_lines {
+                let s = -margin + line as f64 * cfg.line_pitch_mm;
+                let centre = ax.start + a * s + n * cfg.standoff_mm;
+                for i in -n_points..=n_points {
+                    let origin = centre + t * (i as f64 * cfg.point_pitch_mm);
+                    let dir = -n;
+                    rays += 1;
+                    let Some(hit) = scene.cast(origin, dir, 2.0 * cfg.standoff_mm) else {
+                        continue;
+                    };
+                    if !keeps(j, &hit.body, hit.point, scene, cfg.hinge_band_mm) {
+                        continue;
+                    }
+                    let Some(measured) = noise.measure(hit.point, dir, hit.normal, rng) else {
+                        continue;
+                    };
+                    let p = quantise(frame.to_instrument(measured), cfg.resolution_mm);
+                    clouds[j].push(p);
+                    truth[j].push(PointTruth {
+                        hit: hit.point,
+                        normal: hit.normal,
+                        body: hit.body,
+                        viewpoint: origin,
+                    });
+                }
+            }
+        }
+    }
+    Ok(LaserScan {
+        clouds,
+        truth,
+        rays,
+    })
+}
+
+/// Whether phalanx `j`'s cloud keeps a hit on `body`: its own surface always; a neighbour's
+/// (the previous phalanx or the base, the next phalanx) only within `band` of the shared hinge
+/// along `j`'s axis; never the table.
+fn keeps(j: usize, body: &Body, p: DVec3, scene: &Scene, band: f64) -> bool {
+    let ax = scene.axes[j];
+    let a = ax.direction();
+    let along = (p - ax.start).dot(a);
+    match body {
+        b if b.index() == j => true,
+        Body::Table => false,
+        b => {
+            let i = b.index();
+            let before = (j == 0 && i == 3) || (j > 0 && i == j - 1);
+            let after = i == j + 1;
+            (before && along >= -band && along <= band)
+                || (after && along >= ax.length() - band && along <= ax.length() + band)
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! Synthetic instruments: a laser arm, a white-light stereo scanner and an inclinometer that
+//! see the finger as the paper's instruments did (§3.1–3.2, §5), defects included.
+//!
+//! Units here are mm (clouds are delivered in mm, in each instrument's own frame). Rays are
+//! cast against the posed finger: rapier's own collider shapes (parry cylinders) placed where
+//! the physics stage left each body, plus the table as a half-space.
+
+mod acquire;
+mod error;
+mod frame;
+mod inclinometer;
+mod laser;
+mod noise;
+mod ply;
+mod scene;
+mod white_light;
+
+pub use acquire::{
+    LaserRun, WhiteLightRun, acquire_laser, acquire_white_light, laser_frame, white_light_rig,
+};
+pub use error::InstrumentError;
+pub use frame::InstrumentFrame;
+pub use inclinometer::{InclinometerRun, read_inclinometer};
+pub use laser::{LaserScan, PointTruth, check_laser, scan_laser};
+pub use ply::{PlyCloud, read_ply, write_ply};
+pub use scene::{Body, Hit, PhalanxAxis, Scene};
+pub use white_light::{ColourScan, WhiteLightRig, scan_white_light};
+
+/// Which instrument, by its scenario and command-line name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Instrument {
+    Laser,
+    WhiteLight,
+}
+
+impl Instrument {
+    pub fn name(self) -> &'static str {
+        match self {
+            Instrument::Laser => "laser",
+            Instrument::WhiteLight => "white_light",
+        }
+    }
+}
+
+impl std::str::FromStr for Instrument {
+    type Err = InstrumentError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "laser" => Ok(Instrument::Laser),
+            "white_light" => Ok(Instrument::WhiteLight),
+            other => Err(InstrumentError::UnknownInstrument(other.to_string())),
+        }
+    }
+}

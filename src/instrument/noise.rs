@@ -1,0 +1,60 @@
+//! The error model shared by the two scanners: range noise along the ray that grows with the
+//! incidence angle, dropouts at grazing incidence, outliers along the ray, quantisation.
+
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d_f64::glamx::DVec3;
+
+#[derive(Clone, Copy, Debug)]
+pub struct RangeNoise {
+    /// 1σ along the ray at normal incidence, mm.
+    pub sigma_mm: f64,
+    pub incidence_gain: f64,
+    /// Incidence (rad) where dropouts start; the drop probability rises linearly to 1 at 90°.
+    pub dropout_from: f64,
+    pub outlier_fraction: f64,
+    pub outlier_range_mm: f64,
+}
+
+impl RangeNoise {
+    /// The measured point for a true hit at `point` seen along unit `dir` with surface normal
+    /// `normal`, or None if the return dropped out.
+    pub fn measure(
+        &self,
+        point: DVec3,
+        dir: DVec3,
+        normal: DVec3,
+        rng: &mut impl Rng,
+    ) -> Option<DVec3> {
+        let cos = (-dir.dot(normal)).clamp(0.0, 1.0);
+        let theta = cos.acos();
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        if theta >= half_pi - 1e-9 {
+            return None;
+        }
+        if theta > self.dropout_from {
+            let p = (theta - self.dropout_from) / (half_pi - self.dropout_from);
+            if rng.random::<f64>() < p {
+                return None;
+            }
+        }
+        // Draw both variates every time so that the stream does not depend on the branch.
+        let z: f64 = StandardNormal.sample(rng);
+        let u: f64 = rng.random();
+        let o: f64 = rng.random_range(-1.0..1.0);
+        if u < self.outlier_fraction {
+            return Some(point + dir * (o * self.outlier_range_mm));
+        }
+        let tan2 = (1.0 - cos * cos) / (cos * cos).max(1e-12);
+        let sigma = self.sigma_mm * (1.0 + self.incidence_gain * tan2.min(100.0));
+        Some(point + dir * (sigma * z))
+    }
+}
+
+/// Rounds each coordinate to the instrument's resolution.
+pub fn quantise(p: DVec3, resolution_mm: f64) -> DVec3 {
+    if resolution_mm <= 0.0 {
+        return p;
+    }
+    (p / resolution_mm).round() * resolution_mm
+}

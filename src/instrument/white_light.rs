@@ -1,0 +1,244 @@
+//! Instrument 2: a white-light stereo system, two 8-megapixel cameras 30–40 cm away, one
+//! viewpoint. A point exists only where both cameras see the surface; the system returns one
+//! merged cloud with the image colour of every point. Colours mix along every edge of the
+//! image (mixed pixels), so a colour segmentation mislabels a thin band there.
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use rapier3d_f64::glamx::DVec3;
+
+use crate::scenario::WhiteLight;
+
+use super::error::InstrumentError;
+use super::frame::InstrumentFrame;
+use super::laser::PointTruth;
+use super::noise::{RangeNoise, quantise};
+use super::scene::{Body, Scene};
+
+/// The camera pair, base frame, mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WhiteLightRig {
+    /// z along the observation direction, origin midway between the cameras.
+    pub frame: InstrumentFrame,
+    pub cameras: [DVec3; 2],
+    /// Pixel footprint at the working distance, mm.
+    pub pixel_mm: f64,
+}
+
+impl WhiteLightRig {
+    /// The rig looking at `target` (base frame, mm) from the scenario's direction and distance,
+    /// moved by the placement jitter drawn from `rng`.
+    pub fn place(
+        cfg: &WhiteLight,
+        target: DVec3,
+        rng: &mut impl Rng,
+    ) -> Result<WhiteLightRig, InstrumentError> {
+        if !(cfg.working_distance_mm > 0.0 && cfg.baseline_mm >= 0.0 && cfg.field_of_view_mm > 0.0)
+        {
+            return Err(InstrumentError::Placement {
+                instrument: "white_light",
+                message:
+                    "expected working_distance_mm > 0, baseline_mm ≥ 0 and field_of_view_mm > 0"
+                        .into(),
+            });
+        }
+        let (az, el) = (cfg.azimuth_deg.to_radians(), cfg.elevation_deg.to_radians());
+        let towards_cameras = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+        let centre = target + towards_cameras * cfg.working_distance_mm;
+        let frame = InstrumentFrame::looking(centre, -towards_cameras, DVec3::X).jittered(
+            cfg.frame_jitter_deg,
+            cfg.frame_jitter_mm,
+            rng,
+        );
+        let half = 0.5 * cfg.baseline_mm;
+        let cameras = [
+            frame.to_base(DVec3::new(-half, 0.0, 0.0)),
+            frame.to_base(DVec3::new(half, 0.0, 0.0)),
+        ];
+        let pixel_mm = cfg.field_of_view_mm / cfg.pixels[0].max(1) as f64;
+        Ok(WhiteLightRig {
+            frame,
+            cameras,
+            pixel_mm,
+        })
+    }
+}
+
+/// One white-light acquisition of one pose: one merged cloud in the rig's frame, mm, with the
+/// RGB colour of each point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColourScan {
+    pub points: Vec<DVec3>,
+    pub colours: Vec<[u8; 3]>,
+    pub truth: Vec<PointTruth>,
+    pub rays: usize,
+}
+
+/// The paint of a body.
+fn paint(cfg: &WhiteLight, b: Body) -> [f64; 3] {
+    cfg.colours[b.index()].map(f64::from)
+}
+
+/// Scans the posed finger from the rig.
+pub fn scan_white_light(
+    cfg: &WhiteLight,
+    scene: &Scene,
+    rig: &WhiteLightRig,
+    rng: &mut impl Rng,
+) -> Result<ColourScan, InstrumentError> {
+    if cfg.pixel_step == 0 || cfg.pixels[0] == 0 || cfg.pixels[1] == 0 {
+        return Err(InstrumentError::NoRays {
+            instrument: "white_light",
+            message: format!(
+                "pixels = {:?}, pixel_step = {}: expected both ≥ 1",
+                cfg.pixels, cfg.pixel_step
+            ),
+        });
+    }
+    for (i, c) in rig.cameras.iter().enumerate() {
+        if scene.contains(*c) {
+            return Err(InstrumentError::Placement {
+                instrument: "white_light",
+                message: format!("camera {} is inside the finger", i + 1),
+            });
+        }
+    }
+    let noise = RangeNoise {
+        sigma_mm: cfg.range_noise_mm,
+        incidence_gain: cfg.incidence_noise_gain,
+        dropout_from: cfg.grazing_dropout_deg.to_radians(),
+        outlier_fraction: cfg.outlier_fraction,
+        outlier_range_mm: cfg.outlier_range_mm,
+    };
+    let wd = cfg.working_distance_mm;
+    let f = &rig.frame;
+    // Region of interest: the finger's bounding box projected on the image plane (z = wd in
+    // the rig frame), plus a margin of background.
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    let cam1 = f.to_instrument(rig.cameras[0]);
+    let mut extend = |p: DVec3| {
+        let q = f.to_instrument(p) - cam1;
+        if q.z > 1e-6 {
+            let s = (wd - cam1.z) / q.z;
+            for (k, c) in [q.x * s + cam1.x, q.y * s + cam1.y].into_iter().enumerate() {
+                lo[k] = lo[k].min(c);
+                hi[k] = hi[k].max(c);
+            }
+        }
+    };
+    for a in &scene.axes {
+        for end in [a.start, a.end] {
+            for d in [
+                DVec3::X,
+                DVec3::Y,
+                DVec3::Z,
+                -DVec3::X,
+                -DVec3::Y,
+                -DVec3::Z,
+            ] {
+                extend(end + d * a.radius);
+            }
+        }
+    }
+    let margin = 5.0;
+    let half_w = 0.5 * cfg.field_of_view_mm;
+    let half_h = half_w * cfg.pixels[1] as f64 / cfg.pixels[0] as f64;
+    let x0 = (lo[0] - margin).max(-half_w);
+    let x1 = (hi[0] + margin).min(half_w);
+    let y0 = (lo[1] - margin).max(-half_h);
+    let y1 = (hi[1] + margin).min(half_h);
+    let pitch = rig.pixel_mm * cfg.pixel_step as f64;
+    let band = cfg.edge_band_px * rig.pixel_mm;
+    let colour_noise = Normal::new(0.0, cfg.colour_noise.max(0.0)).unwrap();
+    let (c1, c2) = (rig.cameras[0], rig.cameras[1]);
+    let ray_through = |x: f64, y: f64| (f.to_base(DVec3::new(x, y, wd)) - c1).normalize();
+
+    let mut out = ColourScan {
+        points: Vec::new(),
+        colours: Vec::new(),
+        truth: Vec::new(),
+        rays: 0,
+    };
+    if x1 <= x0 || y1 <= y0 {
+        return Ok(out);
+    }
+    let nx = ((x1 - x0) / pitch).floor() as usize;
+    let ny = ((y1 - y0) / pitch).floor() as usize;
+    for iy in 0..=ny {
+        let y = y0 + iy as f64 * pitch;
+        for ix in 0..=nx {
+            let x = x0 + ix as f64 * pitch;
+            let dir = ray_through(x, y);
+            out.rays += 1;
+            let Some(hit) = scene.cast(c1, dir, 3.0 * wd) else {
+                continue;
+            };
+            // The second camera must see the same surface point from its side.
+            let to2 = c2 - hit.point;
+            if hit.normal.dot(to2) <= 0.0 {
+                continue;
+            }
+            let d2 = to2.length();
+            out.rays += 1;
+            match scene.cast(c2, -to2 / d2, d2 + 1.0) {
+                Some(h2) if (h2.distance - d2).abs() < 1e-3 => {}
+                _ => continue,
+            }
+            let Some(measured) = noise.measure(hit.point, dir, hit.normal, rng) else {
+                continue;
+            };
+            // Triangulation error grows with the square of the depth.
+            let depth_scale = (hit.distance / wd).powi(2);
+            let measured = hit.point + (measured - hit.point) * depth_scale;
+            // Mixed pixels: the colour is the mean paint seen at the pixel and at four points a
+            // band-width away on the image.
+            let mut sum = paint(cfg, hit.body);
+            let mut n = 1.0;
+            if band > 0.0 {
+                for (dx, dy) in [(band, 0.0), (-band, 0.0), (0.0, band), (0.0, -band)] {
+                    out.rays += 1;
+                    if let Some(h) = scene.cast(c1, ray_through(x + dx, y + dy), 3.0 * wd) {
+                        let p = paint(cfg, h.body);
+                        for k in 0..3 {
+                            sum[k] += p[k];
+                        }
+                        n += 1.0;
+                    }
+                }
+            }
+            let colour = std::array::from_fn(|k| {
+                (sum[k] / n + colour_noise.sample(rng))
+                    .round()
+                    .clamp(0.0, 255.0) as u8
+            });
+            out.points
+                .push(quantise(f.to_instrument(measured), cfg.resolution_mm));
+            out.colours.push(colour);
+            out.truth.push(PointTruth {
+                hit: hit.point,
+                normal: hit.normal,
+                body: hit.body,
+                viewpoint: c1,
+            });
+        }
+    }
+    // Background clutter scattered through the region of interest at table depth.
+    let extra = (cfg.background_fraction.max(0.0) * out.points.len() as f64).round() as usize;
+    for _ in 0..extra {
+        let p = DVec3::new(
+            rng.random_range(x0..x1),
+            rng.random_range(y0..y1),
+            wd + rng.random_range(-20.0..20.0),
+        );
+        out.points.push(quantise(p, cfg.resolution_mm));
+        out.colours.push(cfg.colours[4]);
+        out.truth.push(PointTruth {
+            hit: f.to_base(p),
+            normal: DVec3::Z,
+            body: Body::Table,
+            viewpoint: c1,
+        });
+    }
+    Ok(out)
+}
