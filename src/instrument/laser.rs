@@ -100,6 +100,11 @@ pub fn scan_laser(
                 for i in -n_points..=n_points {
                     let origin = centre + t * (i as f64 * cfg.point_pitch_mm);
                     let dir = -n;
+                    // The scanner head cannot be inside another body (a closed finger curls
+                    // its distal phalanx over the others): no return from there.
+                    if scene.contains(origin) {
+                        continue;
+                    }
                     rays += 1;
                     let Some(hit) = scene.cast(origin, dir, 2.0 * cfg.standoff_mm) else {
                         continue;

@@ -216,6 +216,18 @@ impl Scene {
         best
     }
 
+    /// The hit of the ray on one finger body alone (None for the table or a miss).
+    pub fn cast_body(&self, origin: DVec3, dir: DVec3, max_mm: f64, body: Body) -> Option<Hit> {
+        let (_, shape) = self.shapes.iter().find(|(b, _)| *b == body)?;
+        let (t, normal) = shape.cast(origin, dir, max_mm)?;
+        Some(Hit {
+            point: origin + dir * t,
+            normal,
+            distance: t,
+            body,
+        })
+    }
+
     /// Whether `p` (base frame, mm) is inside any finger body.
     pub fn contains(&self, p: DVec3) -> bool {
         self.shapes.iter().any(|(_, shape)| shape.contains(p))

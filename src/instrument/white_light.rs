@@ -191,21 +191,36 @@ pub fn scan_white_light(
             // Triangulation error grows with the square of the depth.
             let depth_scale = (hit.distance / wd).powi(2);
             let measured = hit.point + (measured - hit.point) * depth_scale;
-            // Mixed pixels: the colour is the mean paint seen at the pixel and at four points a
-            // band-width away on the image.
-            let mut sum = paint(cfg, hit.body);
-            let mut n = 1.0;
-            if band > 0.0 {
-                for (dx, dy) in [(band, 0.0), (-band, 0.0), (0.0, band), (0.0, -band)] {
+            // Mixed pixels: the colour is the mean paint seen at four points scattered within a
+            // band-width of the pixel on the image (blur, demosaicing and the sub-pixel offset
+            // between the colour image and the triangulated point), so a point near an edge
+            // can take the colour of the body across it.
+            let mut sum = [0.0; 3];
+            let mut n = 0.0;
+            for _ in 0..4 {
+                let (r, a) = (
+                    band * rng.random::<f64>().sqrt(),
+                    std::f64::consts::TAU * rng.random::<f64>(),
+                );
+                let body = if band > 0.0 {
                     out.rays += 1;
-                    if let Some(h) = scene.cast(c1, ray_through(x + dx, y + dy), 3.0 * wd) {
-                        let p = paint(cfg, h.body);
-                        for k in 0..3 {
-                            sum[k] += p[k];
-                        }
-                        n += 1.0;
+                    scene
+                        .cast(c1, ray_through(x + r * a.cos(), y + r * a.sin()), 3.0 * wd)
+                        .map(|h| h.body)
+                } else {
+                    Some(hit.body)
+                };
+                if let Some(b) = body {
+                    let p = paint(cfg, b);
+                    for k in 0..3 {
+                        sum[k] += p[k];
                     }
+                    n += 1.0;
                 }
+            }
+            if n == 0.0 {
+                sum = paint(cfg, hit.body);
+                n = 1.0;
             }
             let colour = std::array::from_fn(|k| {
                 (sum[k] / n + colour_noise.sample(rng))
