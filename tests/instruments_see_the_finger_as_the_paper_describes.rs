@@ -394,3 +394,86 @@ fn bad_instrument_settings_are_rejected_clearly() {
         String::from_utf8_lossy(&o.stderr).contains("expected one of the sweep's motor angles")
     );
 }
+
+#[test]
+fn inclinometer_errors_have_the_configured_mean_and_spread() {
+    use digitus::instrument::InclinometerSensor;
+    let cfg = common::paper().instruments.inclinometer;
+    let mut r = digitus::rng::stream(1, "test/inclinometer", 0);
+    let n = 20_000;
+    // Mounting offsets (bias + misalignment) across many mountings.
+    let offsets: Vec<f64> = (0..n)
+        .map(|_| {
+            let s = InclinometerSensor::mount(&cfg, &mut r);
+            s.bias_deg + s.misalignment_deg
+        })
+        .collect();
+    let expected = (cfg.bias_deg.powi(2) + cfg.misalignment_deg.powi(2)).sqrt();
+    let mean = offsets.iter().sum::<f64>() / n as f64;
+    assert!(
+        mean.abs() < 4.0 * expected / (n as f64).sqrt(),
+        "offset mean {mean}"
+    );
+    assert!(
+        (std_dev(&offsets) / expected - 1.0).abs() < 0.05,
+        "offset spread {}",
+        std_dev(&offsets)
+    );
+    // Readings of one mounting: its offset on average, the noise as spread (plus rounding).
+    let sensor = InclinometerSensor::mount(&cfg, &mut r);
+    let errors: Vec<f64> = (0..n)
+        .map(|i| {
+            let truth = 37.0 + 0.001 * i as f64;
+            sensor.read(truth, &mut r) - truth
+        })
+        .collect();
+    let mean = errors.iter().sum::<f64>() / n as f64;
+    let offset = sensor.bias_deg + sensor.misalignment_deg;
+    assert!(
+        (mean - offset).abs() < 4.0 * cfg.noise_deg / (n as f64).sqrt() + 1e-3,
+        "reading mean {mean} vs offset {offset}"
+    );
+    let expected = (cfg.noise_deg.powi(2) + cfg.resolution_deg.powi(2) / 12.0).sqrt();
+    assert!(
+        (std_dev(&errors) / expected - 1.0).abs() < 0.05,
+        "reading spread {}",
+        std_dev(&errors)
+    );
+}
+
+#[test]
+fn the_inclinometer_loads_the_phalanx_it_is_on() {
+    use digitus::instrument::read_inclinometer;
+    use digitus::scenario::Phalanx;
+    let mut s = common::paper();
+    s.variation = digitus::scenario::Variation::none();
+    s.instruments.inclinometer.mass_g = 20.0;
+    let heavy = read_inclinometer(&s, 2, Phalanx::Medial).unwrap();
+    s.instruments.inclinometer.mass_g = 0.0;
+    let light = read_inclinometer(&s, 2, Phalanx::Medial).unwrap();
+    // At θ = 90° the medial joint is mid-travel; the extra mass turns it the way its weight's
+    // torque about the medial hinge points (the medial phalanx leans past the vertical there,
+    // so the weight helps flexion).
+    let (h, l) = (
+        heavy.sweep.poses[5].joints[1],
+        light.sweep.poses[5].joints[1],
+    );
+    let mut m = Mechanism::from_scenario(&s);
+    let q = light.sweep.poses[5].joints;
+    let before = m.gravity_torques(&q)[1];
+    m.com[1] = (m.masses[1] * m.com[1] + 0.020 * 0.5 * m.lengths[1]) / (m.masses[1] + 0.020);
+    m.masses[1] += 0.020;
+    let push = m.gravity_torques(&q)[1] - before;
+    assert!(
+        push.abs() > 1e-4,
+        "the extra weight must torque the hinge: {push}"
+    );
+    assert!(
+        (h - l) * push.signum() > 1e-3_f64.to_radians(),
+        "medial {:.4}° with 20 g vs {:.4}° without, weight torque {push:.2e} N·m",
+        h.to_degrees(),
+        l.to_degrees()
+    );
+    assert_eq!(heavy.readings_deg.len(), 11);
+    assert!(heavy.readings_deg.iter().all(|r| r.is_some()));
+}

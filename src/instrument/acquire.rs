@@ -2,6 +2,7 @@
 //! whole sweep, and a scan of every pose, each draw on its own keyed stream.
 
 use rapier3d_f64::glamx::DVec3;
+use rayon::prelude::*;
 
 use crate::physics::{Mechanism, RunConditions, TruthSweep, simulate_sweep};
 use crate::rng;

@@ -23,6 +23,53 @@ pub struct InclinometerRun {
     pub misalignment_deg: f64,
 }
 
+/// One mounting of the sensor: its zero bias and its misalignment on the phalanx, degrees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InclinometerSensor {
+    pub bias_deg: f64,
+    pub misalignment_deg: f64,
+    noise_deg: f64,
+    resolution_deg: f64,
+}
+
+fn normal(sd: f64, r: &mut impl rand::Rng) -> f64 {
+    if sd > 0.0 {
+        Normal::new(0.0, sd).unwrap().sample(r)
+    } else {
+        0.0
+    }
+}
+
+impl InclinometerSensor {
+    /// Mounts the sensor: draws this mounting's bias and misalignment.
+    pub fn mount(cfg: &crate::scenario::Inclinometer, r: &mut impl rand::Rng) -> Self {
+        let bias_deg = normal(cfg.bias_deg, r);
+        let misalignment_deg = normal(cfg.misalignment_deg, r);
+        InclinometerSensor {
+            bias_deg,
+            misalignment_deg,
+            noise_deg: cfg.noise_deg,
+            resolution_deg: cfg.resolution_deg,
+        }
+    }
+
+    /// One reading of a true inclination (degrees): misalignment (an in-plane rotation of the
+    /// sensor on the phalanx), bias and noise, rounded to the resolution.
+    pub fn read(&self, true_deg: f64, r: &mut impl rand::Rng) -> f64 {
+        let noise = normal(self.noise_deg, r);
+        self.reading(true_deg, noise)
+    }
+
+    fn reading(&self, true_deg: f64, noise_deg: f64) -> f64 {
+        let v = true_deg + self.misalignment_deg + self.bias_deg + noise_deg;
+        if self.resolution_deg > 0.0 {
+            (v / self.resolution_deg).round() * self.resolution_deg
+        } else {
+            v
+        }
+    }
+}
+
 /// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
 pub fn read_inclinometer(
     s: &Scenario,

@@ -20,7 +20,7 @@ pub use acquire::{
 };
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
-pub use inclinometer::{InclinometerRun, read_inclinometer};
+pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
 pub use laser::{LaserScan, PointTruth, check_laser, scan_laser};
 pub use ply::{PlyCloud, read_ply, write_ply};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};

@@ -33,7 +33,7 @@ fn main() -> Result<()> {
             cargo(&["test", "--release", "--workspace"])?;
         }
         "test" => cargo(&["test", "--release", "--workspace"])?,
-        "bench" => cargo(&["bench", "--bench", "sweep"])?,
+        "bench" => cargo(&["bench", "--bench", "sweep", "--bench", "instruments"])?,
         _ => bail!("usage: cargo xtask ci|test|bench"),
     }
     Ok(())

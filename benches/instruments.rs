@@ -1,0 +1,64 @@
+//! Ray throughput of the scanners (target ≥ 2 M rays/s per core) and a full scan by both
+//! instruments of all 11 poses of paper.toml (target ≤ 1 s).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
+use digitus::physics::{Mechanism, RunConditions, simulate_sweep};
+
+fn bench(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+    let s = digitus::scenario::load_file(&path).unwrap();
+    let m = Mechanism::from_scenario(&s);
+    let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+    let scenes: Vec<Scene> = sweep
+        .poses
+        .iter()
+        .map(|p| Scene::new(&m, p, Some(s.instruments.table.offset_mm)))
+        .collect();
+    let frame = laser_frame(&s, 1);
+    let rig = white_light_rig(&s, 1).unwrap();
+
+    let mut g = c.benchmark_group("instruments");
+    g.sample_size(10);
+    // Single-threaded: rays per second per core.
+    let mut r = digitus::rng::stream(1, "bench", 0);
+    let rays = scan_laser(&s.instruments.laser, &scenes[4], &frame, &mut r)
+        .unwrap()
+        .rays as u64;
+    g.throughput(Throughput::Elements(rays));
+    g.bench_function("laser_pose_72_rays", |b| {
+        b.iter(|| scan_laser(&s.instruments.laser, &scenes[4], &frame, &mut r).unwrap())
+    });
+    let rays = scan_white_light(&s.instruments.white_light, &scenes[4], &rig, &mut r)
+        .unwrap()
+        .rays as u64;
+    g.throughput(Throughput::Elements(rays));
+    g.bench_function("white_light_pose_72_rays", |b| {
+        b.iter(|| scan_white_light(&s.instruments.white_light, &scenes[4], &rig, &mut r).unwrap())
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("instruments_full");
+    g.sample_size(10);
+    // Both instruments, all 11 poses, the poses in parallel as `acquire_*` does.
+    g.bench_function("both_instruments_11_poses", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            let n: usize = scenes
+                .par_iter()
+                .enumerate()
+                .map(|(k, sc)| {
+                    let mut r = digitus::rng::stream(1, "bench", k as u64);
+                    let l = scan_laser(&s.instruments.laser, sc, &frame, &mut r).unwrap();
+                    let w = scan_white_light(&s.instruments.white_light, sc, &rig, &mut r).unwrap();
+                    l.clouds.iter().map(Vec::len).sum::<usize>() + w.points.len()
+                })
+                .sum();
+            n
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
