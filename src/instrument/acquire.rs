@@ -67,13 +67,18 @@ pub fn acquire_laser(
     let frame = laser_frame(s, seed);
     let truth = simulate_sweep(s, &RunConditions::draw(s, seed, "laser"))?;
     let all: Vec<usize> = (0..truth.poses.len()).collect();
-    let mut scans = Vec::new();
-    for &k in poses.unwrap_or(&all) {
-        let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
-        check_laser(&s.instruments.laser, &scene)?;
-        let mut r = rng::stream(seed, "instrument/laser/noise", k as u64);
-        scans.push(scan_laser(&s.instruments.laser, &scene, &frame, &mut r)?);
-    }
+    // Poses scan in parallel: each draws from its own stream, so the result is the same on
+    // any number of threads.
+    let scans = poses
+        .unwrap_or(&all)
+        .par_iter()
+        .map(|&k| {
+            let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
+            check_laser(&s.instruments.laser, &scene)?;
+            let mut r = rng::stream(seed, "instrument/laser/noise", k as u64);
+            scan_laser(&s.instruments.laser, &scene, &frame, &mut r)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(LaserRun {
         truth,
         frame,
@@ -91,16 +96,14 @@ pub fn acquire_white_light(
     let rig = white_light_rig(s, seed)?;
     let truth = simulate_sweep(s, &RunConditions::draw(s, seed, "white_light"))?;
     let all: Vec<usize> = (0..truth.poses.len()).collect();
-    let mut scans = Vec::new();
-    for &k in poses.unwrap_or(&all) {
-        let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
-        let mut r = rng::stream(seed, "instrument/white_light/noise", k as u64);
-        scans.push(scan_white_light(
-            &s.instruments.white_light,
-            &scene,
-            &rig,
-            &mut r,
-        )?);
-    }
+    let scans = poses
+        .unwrap_or(&all)
+        .par_iter()
+        .map(|&k| {
+            let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
+            let mut r = rng::stream(seed, "instrument/white_light/noise", k as u64);
+            scan_white_light(&s.instruments.white_light, &scene, &rig, &mut r)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(WhiteLightRun { truth, rig, scans })
 }
