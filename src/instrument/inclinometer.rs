@@ -86,30 +86,18 @@ pub fn read_inclinometer(
     );
     let sweep = simulate_sweep(s, &run)?;
     let mut r = rng::stream(seed, &format!("instrument/{name}"), 0);
-    let draw = |sd: f64, r: &mut rand_chacha::ChaCha12Rng| {
-        if sd > 0.0 {
-            Normal::new(0.0, sd).unwrap().sample(r)
-        } else {
-            0.0
-        }
-    };
-    let bias_deg = draw(cfg.bias_deg, &mut r);
-    let misalignment_deg = draw(cfg.misalignment_deg, &mut r);
+    let sensor = InclinometerSensor::mount(cfg, &mut r);
     let readings_deg = sweep
         .poses
         .iter()
         .map(|p| {
-            let noise = draw(cfg.noise_deg, &mut r);
-            p.inclinations.map(|inc| {
-                let v = inc[j].to_degrees() + misalignment_deg + bias_deg + noise;
-                if cfg.resolution_deg > 0.0 {
-                    (v / cfg.resolution_deg).round() * cfg.resolution_deg
-                } else {
-                    v
-                }
-            })
+            // Draw every pose's noise, so the stream does not depend on gravity's direction.
+            let noise = normal(sensor.noise_deg, &mut r);
+            p.inclinations
+                .map(|inc| sensor.reading(inc[j].to_degrees(), noise))
         })
         .collect();
+    let (bias_deg, misalignment_deg) = (sensor.bias_deg, sensor.misalignment_deg);
     Ok(InclinometerRun {
         mounting,
         sweep,
