@@ -144,6 +144,7 @@ fn laser_sees_more_than_95_and_white_light_less_than_60_percent_of_each_phalanx(
             .map(|t| (t.hit, t.body))
             .collect();
         let c = coverage(&scene_of(&s, &laser.truth.poses[k]), &hits, 0.6);
+        eprintln!("pose {k}: laser coverage {:.1?} %", c.map(|f| 100.0 * f));
         for (j, f) in c.iter().enumerate() {
             assert!(
                 *f > 0.95,
