@@ -7,5 +7,6 @@
 pub mod instrument;
 pub mod paper;
 pub mod physics;
+pub mod reconstruct;
 pub mod rng;
 pub mod scenario;
