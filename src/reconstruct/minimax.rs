@@ -236,7 +236,7 @@ mod tests {
         }
 
         #[test]
-        fn the_width_is_invariant_under_rigid_motion_and_order(points in cloud(), angle in 0.0..6.28f64, tx in -100.0..100.0f64, ty in -100.0..100.0f64) {
+        fn the_width_is_invariant_under_rigid_motion_and_order(points in cloud(), angle in 0.0..std::f64::consts::TAU, tx in -100.0..100.0f64, ty in -100.0..100.0f64) {
             let (c, s) = (angle.cos(), angle.sin());
             let mut moved: Vec<P2> = points.iter().map(|p| [c * p[0] - s * p[1] + tx, s * p[0] + c * p[1] + ty]).collect();
             moved.reverse();
