@@ -4,9 +4,11 @@
 //!
 //! Input: a phalanx's points in the instrument frame (mm), nothing else.
 
+mod cylinder;
 mod error;
 mod minimax;
 
+pub use cylinder::{CylinderFit, fit_cylinder};
 pub use error::ReconstructError;
 pub use minimax::{
     Eq9, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction, width_2d,

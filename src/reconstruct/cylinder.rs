@@ -1,0 +1,256 @@
+//! One cylinder of known radius fitted to points by geometric least squares: the residual of a
+//! point is its distance to the axis minus the radius (not the squared-radius algebraic form,
+//! which biases fits to partial arcs, field notes). Levenberg–Marquardt from the
+//! `levenberg-marquardt` crate; four parameters, re-centred on the starting axis, so the fit
+//! is free of the singularities of a global angle parametrisation.
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, DVector, Dyn, Owned, Vector3};
+
+use super::error::ReconstructError;
+
+/// A fitted cylinder: a point on its axis, its unit direction, the RMS of the residuals and the
+/// solver's iterations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CylinderFit {
+    pub point: [f64; 3],
+    pub direction: [f64; 3],
+    pub rms_mm: f64,
+    pub evaluations: usize,
+}
+
+struct Problem<'a> {
+    points: &'a [Vector3<f64>],
+    radius: f64,
+    c0: Vector3<f64>,
+    d0: Vector3<f64>,
+    e1: Vector3<f64>,
+    e2: Vector3<f64>,
+    x: DVector<f64>,
+}
+
+impl Problem<'_> {
+    fn axis(&self, x: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let d = (self.d0 + self.e1 * x[0] + self.e2 * x[1]).normalize();
+        (self.c0 + self.e1 * x[2] + self.e2 * x[3], d)
+    }
+
+    fn residuals_at(&self, x: &[f64]) -> DVector<f64> {
+        let (c, d) = self.axis(x);
+        DVector::from_iterator(
+            self.points.len(),
+            self.points
+                .iter()
+                .map(|p| (p - c).cross(&d).norm() - self.radius),
+        )
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.x.copy_from(x);
+    }
+    fn params(&self) -> DVector<f64> {
+        self.x.clone()
+    }
+    fn residuals(&self) -> Option<DVector<f64>> {
+        Some(self.residuals_at(self.x.as_slice()))
+    }
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        // Analytic: r = |w × d| − R with w = p − c. For a perturbation of c, ∂r/∂c = −(u − (u·d)d)
+        // with u = w/|w×d|·… ; written out for the four local parameters.
+        let (c, d) = self.axis(self.x.as_slice());
+        let raw = self.d0 + self.e1 * self.x[0] + self.e2 * self.x[1];
+        let norm = raw.norm();
+        // ∂d/∂x_k = (I − d dᵀ) e_k / |raw|.
+        let dd = [
+            (self.e1 - d * d.dot(&self.e1)) / norm,
+            (self.e2 - d * d.dot(&self.e2)) / norm,
+        ];
+        let mut j = DMatrix::zeros(self.points.len(), 4);
+        for (i, p) in self.points.iter().enumerate() {
+            let w = p - c;
+            let along = w.dot(&d);
+            let perp = w - d * along;
+            let dist = perp.norm().max(1e-12);
+            let n = perp / dist;
+            // ∂dist/∂d = −along · n ; ∂dist/∂c = −n (for moves perpendicular to d).
+            j[(i, 0)] = -along * n.dot(&dd[0]);
+            j[(i, 1)] = -along * n.dot(&dd[1]);
+            j[(i, 2)] = -n.dot(&self.e1);
+            j[(i, 3)] = -n.dot(&self.e2);
+        }
+        Some(j)
+    }
+}
+
+/// Fits a cylinder of `radius` to `points`, starting from the axis through `start_point` along
+/// `start_direction`. For a partial arc the start must lie on the axis side of the surface (a
+/// cylinder of the same radius also fits the arc from the other side): the pipeline starts
+/// behind the surface along the observation direction.
+pub fn fit_cylinder(
+    points: &[[f64; 3]],
+    radius: f64,
+    start_point: [f64; 3],
+    start_direction: [f64; 3],
+) -> Result<CylinderFit, ReconstructError> {
+    if points.len() < 6 {
+        return Err(ReconstructError::TooFewPoints {
+            found: points.len(),
+            needed: 6,
+        });
+    }
+    if let Some(index) = points.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+        return Err(ReconstructError::NonFinite { index });
+    }
+    let pts: Vec<Vector3<f64>> = points
+        .iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    let d0 = Vector3::from(start_direction);
+    if !(d0.norm() > 0.0) {
+        return Err(ReconstructError::Degenerate);
+    }
+    let d0 = d0.normalize();
+    let helper = if d0.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = d0.cross(&helper).normalize();
+    let e2 = d0.cross(&e1);
+    let problem = Problem {
+        points: &pts,
+        radius,
+        c0: Vector3::from(start_point),
+        d0,
+        e1,
+        e2,
+        x: DVector::zeros(4),
+    };
+    let (solved, report) = LevenbergMarquardt::new()
+        .with_patience(100)
+        .minimize(problem);
+    if !report.termination.was_successful()
+        && !matches!(
+            report.termination,
+            levenberg_marquardt::TerminationReason::LostPatience
+        )
+    {
+        return Err(ReconstructError::Degenerate);
+    }
+    let (c, d) = solved.axis(solved.x.as_slice());
+    let r = solved.residuals_at(solved.x.as_slice());
+    let rms_mm = (r.norm_squared() / r.len() as f64).sqrt();
+    // Report the axis point nearest the points' centroid, the direction with positive
+    // component along the start.
+    let centroid = pts.iter().fold(Vector3::zeros(), |a, p| a + p) / pts.len() as f64;
+    let d = if d.dot(&d0) < 0.0 { -d } else { d };
+    let point = c + d * (centroid - c).dot(&d);
+    Ok(CylinderFit {
+        point: point.into(),
+        direction: d.into(),
+        rms_mm,
+        evaluations: report.number_of_evaluations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a cylinder around the axis (origin, dir), over the angular range `arc` (rad)
+    /// centred on the side facing −z, with Gaussian radial noise `sigma`.
+    fn cylinder(dir: [f64; 3], radius: f64, arc: f64, sigma: f64, seed: u64) -> Vec<[f64; 3]> {
+        use rand::Rng;
+        use rand_distr::{Distribution, Normal};
+        let mut r = crate::rng::stream(seed, "test/cylinder-fit", 0);
+        let d = Vector3::from(dir).normalize();
+        let e1 = d.cross(&Vector3::z()).normalize();
+        let e2 = d.cross(&e1);
+        let noise = Normal::new(0.0, sigma.max(1e-300)).unwrap();
+        (0..4000)
+            .map(|_| {
+                let t: f64 = r.random_range(-20.0..20.0);
+                let phi: f64 = r.random_range(-0.5 * arc..0.5 * arc);
+                let n = e1 * phi.sin() - e2 * phi.cos();
+                let n = if n.z > 0.0 && arc < std::f64::consts::TAU {
+                    -n
+                } else {
+                    n
+                };
+                let rr = radius
+                    + if sigma > 0.0 {
+                        noise.sample(&mut r)
+                    } else {
+                        0.0
+                    };
+                (d * t + n * rr).into()
+            })
+            .collect()
+    }
+
+    fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+        let (a, b) = (Vector3::from(a).normalize(), Vector3::from(b).normalize());
+        a.dot(&b).abs().min(1.0).acos().to_degrees()
+    }
+
+    #[test]
+    fn recovers_a_noiseless_cylinder_from_a_rough_start() {
+        let dir = [0.9, 0.3, 0.2];
+        for arc in [std::f64::consts::TAU, 2.0] {
+            let pts = cylinder(dir, 8.0, arc, 0.0, 1);
+            let centroid = pts
+                .iter()
+                .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
+                .map(|x| x / pts.len() as f64);
+            // The arc faces −z (towards the viewer): start behind the surface, along +z, as the
+            // pipeline does from the observation direction; the full cylinder from its centroid.
+            let behind = if arc < 6.0 { 4.0 } else { 0.0 };
+            let start = [centroid[0], centroid[1], centroid[2] + behind];
+            let fit = fit_cylinder(&pts, 8.0, start, [1.0, 0.1, 0.0]).unwrap();
+            assert!(
+                angle_deg(fit.direction, dir) < 1e-6,
+                "arc {arc}: {}°",
+                angle_deg(fit.direction, dir)
+            );
+            assert!(fit.rms_mm < 1e-9, "rms {}", fit.rms_mm);
+        }
+    }
+
+    #[test]
+    fn a_noisy_partial_arc_gives_an_unbiased_direction() {
+        let dir = [0.8, -0.5, 0.3];
+        let errors: Vec<f64> = (0..10)
+            .map(|seed| {
+                let pts = cylinder(dir, 8.0, 2.2, 0.05, seed);
+                let fit = fit_cylinder(&pts, 8.0, [0.0, 0.0, 3.0], [0.8, -0.45, 0.25]).unwrap();
+                assert!((fit.rms_mm / 0.05 - 1.0).abs() < 0.1, "rms {}", fit.rms_mm);
+                angle_deg(fit.direction, dir)
+            })
+            .collect();
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        assert!(
+            mean < 0.1,
+            "mean direction error {mean}° on a 126° arc with σ = 0.05 mm"
+        );
+    }
+
+    #[test]
+    fn too_few_or_bad_points_are_typed_errors() {
+        assert!(matches!(
+            fit_cylinder(&[[0.0; 3]; 3], 8.0, [0.0; 3], [1.0, 0.0, 0.0]),
+            Err(ReconstructError::TooFewPoints { .. })
+        ));
+        let mut pts = cylinder([1.0, 0.0, 0.0], 8.0, 3.0, 0.0, 2);
+        pts[7][1] = f64::NAN;
+        assert_eq!(
+            fit_cylinder(&pts, 8.0, [0.0; 3], [1.0, 0.0, 0.0]),
+            Err(ReconstructError::NonFinite { index: 7 })
+        );
+    }
+}
