@@ -478,3 +478,42 @@ fn the_inclinometer_loads_the_phalanx_it_is_on() {
     assert_eq!(heavy.readings_deg.len(), 11);
     assert!(heavy.readings_deg.iter().all(|r| r.is_some()));
 }
+
+/// Regression: the hinge band was once measured along the scanned phalanx's axis, so a
+/// neighbour flexed by 90° fell into the band over its whole length.
+#[test]
+fn laser_clouds_keep_only_a_hinge_band_of_their_neighbours() {
+    let s = common::paper();
+    let band = s.instruments.laser.hinge_band_mm;
+    let run = acquire_laser(&s, 8, Some(&[10])).unwrap();
+    let scene = scene_of(&s, &run.truth.poses[10]);
+    let mut neighbours = 0;
+    for j in 0..3 {
+        for t in &run.scans[0].truth[j] {
+            let i = t.body.index();
+            if i == j {
+                continue;
+            }
+            neighbours += 1;
+            let ax = if i == 3 {
+                scene.base_axis
+            } else {
+                scene.axes[i]
+            };
+            let along = (t.hit - ax.start).dot(ax.direction());
+            let from_hinge = if i < j || i == 3 {
+                ax.length() - along
+            } else {
+                along
+            };
+            assert!(
+                from_hinge <= band + 1e-9,
+                "phalanx {j} keeps a point of body {i} {from_hinge:.2} mm from the hinge"
+            );
+        }
+    }
+    assert!(
+        neighbours > 0,
+        "the clouds must carry some neighbour points"
+    );
+}

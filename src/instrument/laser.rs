@@ -136,20 +136,23 @@ pub fn scan_laser(
 
 /// Whether phalanx `j`'s cloud keeps a hit on `body`: its own surface always; a neighbour's
 /// (the previous phalanx or the base, the next phalanx) only within `band` of the shared hinge
-/// along `j`'s axis; never the table.
+/// measured along the neighbour's own axis, the strip an operator leaves when cropping by hand;
+/// never the table.
 fn keeps(j: usize, body: &Body, p: DVec3, scene: &Scene, band: f64) -> bool {
-    let ax = scene.axes[j];
-    let a = ax.direction();
-    let along = (p - ax.start).dot(a);
     match body {
         b if b.index() == j => true,
         Body::Table => false,
         b => {
             let i = b.index();
+            let nb = if i == 3 {
+                scene.base_axis
+            } else {
+                scene.axes[i]
+            };
+            let along = (p - nb.start).dot(nb.direction());
             let before = (j == 0 && i == 3) || (j > 0 && i == j - 1);
             let after = i == j + 1;
-            (before && along >= -band && along <= band)
-                || (after && along >= ax.length() - band && along <= ax.length() + band)
+            (before && along >= nb.length() - band) || (after && along <= band)
         }
     }
 }

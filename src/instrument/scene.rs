@@ -137,6 +137,8 @@ pub struct Scene {
     /// The table plane z = −offset, facing +z.
     table_z: Option<f64>,
     pub axes: [PhalanxAxis; 3],
+    /// The base, from its far end to the proximal hinge.
+    pub base_axis: PhalanxAxis,
 }
 
 /// The parry pose of a cylinder (local y axis) from `start` to `end`: for the tests that check
@@ -169,18 +171,20 @@ impl Scene {
             shapes.push((Body::phalanx(j), Capped::new(a.start, a.end, a.radius)));
         }
         let base_len = mech.base_length * 1e3;
+        let base_axis = PhalanxAxis {
+            start: DVec3::new(-base_len, 0.0, 0.0),
+            end: DVec3::ZERO,
+            radius: mech.base_radius * 1e3,
+        };
         shapes.push((
             Body::Base,
-            Capped::new(
-                DVec3::new(-base_len, 0.0, 0.0),
-                DVec3::ZERO,
-                mech.base_radius * 1e3,
-            ),
+            Capped::new(base_axis.start, base_axis.end, base_axis.radius),
         ));
         Scene {
             shapes,
             table_z: table_offset_mm.map(|d| -d),
             axes,
+            base_axis,
         }
     }
 
