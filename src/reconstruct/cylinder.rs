@@ -159,6 +159,73 @@ pub fn fit_cylinder(
     })
 }
 
+/// A phalanx cylinder fitted to a cloud that may carry neighbours' points near the hinges,
+/// end caps and outliers: start from the minimax direction (eqs. 1–9) through the centroid,
+/// fit the central part only, then keep the points that lie on the fitted surface (within
+/// three robust standard deviations, MAD-based) and refit, twice. `behind` moves the start
+/// along +z of the instrument frame (the observation direction) for partial views.
+pub fn fit_phalanx(
+    points: &[[f64; 3]],
+    radius: f64,
+    behind: f64,
+) -> Result<(CylinderFit, Vec<bool>), ReconstructError> {
+    let d0 = super::minimax::phalanx_direction(points, super::minimax::Eq9::AsPrinted)?;
+    let n = points.len() as f64;
+    let c = points
+        .iter()
+        .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
+        .map(|x| x / n);
+    let start = [c[0], c[1], c[2] + behind];
+    let along: Vec<f64> = points
+        .iter()
+        .map(|p| (0..3).map(|k| (p[k] - c[k]) * d0[k]).sum())
+        .collect();
+    let (lo, hi) = along
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+            (a.min(s), b.max(s))
+        });
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut keep: Vec<bool> = along
+        .iter()
+        .map(|s| (s - mid).abs() <= 0.6 * half)
+        .collect();
+    let mut fit = fit_cylinder(&select(points, &keep), radius, start, d0)?;
+    for _ in 0..2 {
+        let res = residuals(points, radius, &fit);
+        let mut abs: Vec<f64> = res
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(r, _)| r.abs())
+            .collect();
+        abs.sort_by(f64::total_cmp);
+        let sigma = (1.4826 * abs.get(abs.len() / 2).copied().unwrap_or(0.0)).max(1e-6);
+        keep = res.iter().map(|r| r.abs() <= 3.0 * sigma).collect();
+        fit = fit_cylinder(&select(points, &keep), radius, fit.point, fit.direction)?;
+    }
+    Ok((fit, keep))
+}
+
+fn select(points: &[[f64; 3]], keep: &[bool]) -> Vec<[f64; 3]> {
+    points
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect()
+}
+
+/// Distance to the fitted axis minus the radius, per point, mm.
+pub fn residuals(points: &[[f64; 3]], radius: f64, fit: &CylinderFit) -> Vec<f64> {
+    let c = Vector3::from(fit.point);
+    let d = Vector3::from(fit.direction);
+    points
+        .iter()
+        .map(|p| (Vector3::from(*p) - c).cross(&d).norm() - radius)
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

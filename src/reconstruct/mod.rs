@@ -8,7 +8,7 @@ mod cylinder;
 mod error;
 mod minimax;
 
-pub use cylinder::{CylinderFit, fit_cylinder};
+pub use cylinder::{CylinderFit, fit_cylinder, fit_phalanx, residuals};
 pub use error::ReconstructError;
 pub use minimax::{
     Eq9, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction, width_2d,
