@@ -57,28 +57,55 @@ pub fn white_light_rig(s: &Scenario, seed: u64) -> Result<WhiteLightRig, Instrum
     )
 }
 
+/// The instrument's own physical sweep (run name `name`) and a scan of each selected pose
+/// (all if None) by `scan`, with the pose's noise drawn from `instrument/<name>/noise` at the
+/// pose's index. Poses scan in parallel: each draws from its own stream, so the result is the
+/// same on any number of threads.
+fn acquire<T: Send>(
+    s: &Scenario,
+    seed: u64,
+    name: &str,
+    poses: Option<&[usize]>,
+    scan: impl Fn(&Scene, &mut rand_chacha::ChaCha12Rng) -> Result<T, InstrumentError> + Sync,
+) -> Result<(TruthSweep, Vec<T>), InstrumentError> {
+    let m = Mechanism::from_scenario(s);
+    let truth = simulate_sweep(s, &RunConditions::draw(s, seed, name))?;
+    let all: Vec<usize> = (0..truth.poses.len()).collect();
+    let purpose = format!("instrument/{name}/noise");
+    let scans = poses
+        .unwrap_or(&all)
+        .par_iter()
+        .map(|&k| {
+            let pose = truth
+                .poses
+                .get(k)
+                .ok_or_else(|| InstrumentError::Placement {
+                    instrument: "acquisition",
+                    message: format!(
+                        "pose {k} is not in the sweep of {} poses",
+                        truth.poses.len()
+                    ),
+                })?;
+            let scene = Scene::new(&m, pose, Some(s.instruments.table.offset_mm));
+            let mut r = rng::stream(seed, &purpose, k as u64);
+            scan(&scene, &mut r)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((truth, scans))
+}
+
 /// Runs the laser's own sweep and scans the poses selected by `poses` (all if None).
 pub fn acquire_laser(
     s: &Scenario,
     seed: u64,
     poses: Option<&[usize]>,
 ) -> Result<LaserRun, InstrumentError> {
-    let m = Mechanism::from_scenario(s);
     let frame = laser_frame(s, seed);
-    let truth = simulate_sweep(s, &RunConditions::draw(s, seed, "laser"))?;
-    let all: Vec<usize> = (0..truth.poses.len()).collect();
-    // Poses scan in parallel: each draws from its own stream, so the result is the same on
-    // any number of threads.
-    let scans = poses
-        .unwrap_or(&all)
-        .par_iter()
-        .map(|&k| {
-            let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
-            check_laser(&s.instruments.laser, &scene)?;
-            let mut r = rng::stream(seed, "instrument/laser/noise", k as u64);
-            scan_laser(&s.instruments.laser, &scene, &frame, &mut r)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let cfg = &s.instruments.laser;
+    let (truth, scans) = acquire(s, seed, "laser", poses, |scene, r| {
+        check_laser(cfg, scene)?;
+        scan_laser(cfg, scene, &frame, r)
+    })?;
     Ok(LaserRun {
         truth,
         frame,
@@ -92,18 +119,10 @@ pub fn acquire_white_light(
     seed: u64,
     poses: Option<&[usize]>,
 ) -> Result<WhiteLightRun, InstrumentError> {
-    let m = Mechanism::from_scenario(s);
     let rig = white_light_rig(s, seed)?;
-    let truth = simulate_sweep(s, &RunConditions::draw(s, seed, "white_light"))?;
-    let all: Vec<usize> = (0..truth.poses.len()).collect();
-    let scans = poses
-        .unwrap_or(&all)
-        .par_iter()
-        .map(|&k| {
-            let scene = Scene::new(&m, &truth.poses[k], Some(s.instruments.table.offset_mm));
-            let mut r = rng::stream(seed, "instrument/white_light/noise", k as u64);
-            scan_white_light(&s.instruments.white_light, &scene, &rig, &mut r)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let cfg = &s.instruments.white_light;
+    let (truth, scans) = acquire(s, seed, "white_light", poses, |scene, r| {
+        scan_white_light(cfg, scene, &rig, r)
+    })?;
     Ok(WhiteLightRun { truth, rig, scans })
 }

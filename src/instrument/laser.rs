@@ -72,13 +72,13 @@ pub fn scan_laser(
     rng: &mut impl Rng,
 ) -> Result<LaserScan, InstrumentError> {
     check_laser(cfg, scene)?;
-    let noise = RangeNoise {
-        sigma_mm: cfg.range_noise_mm,
-        incidence_gain: cfg.incidence_noise_gain,
-        dropout_from: cfg.grazing_dropout_deg.to_radians(),
-        outlier_fraction: cfg.outlier_fraction,
-        outlier_range_mm: cfg.outlier_range_mm,
-    };
+    let noise = RangeNoise::new(
+        cfg.range_noise_mm,
+        cfg.incidence_noise_gain,
+        cfg.grazing_dropout_deg,
+        cfg.outlier_fraction,
+        cfg.outlier_range_mm,
+    );
     let mut clouds: [Vec<DVec3>; 3] = Default::default();
     let mut truth: [Vec<PointTruth>; 3] = Default::default();
     let mut rays = 0usize;

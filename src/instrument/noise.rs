@@ -17,6 +17,24 @@ pub struct RangeNoise {
 }
 
 impl RangeNoise {
+    /// From a scanner's settings: σ at normal incidence (mm), the incidence gain, the grazing
+    /// angle where dropouts start (degrees), the outlier share and their range (mm).
+    pub fn new(
+        sigma_mm: f64,
+        incidence_gain: f64,
+        dropout_from_deg: f64,
+        outlier_fraction: f64,
+        outlier_range_mm: f64,
+    ) -> Self {
+        RangeNoise {
+            sigma_mm,
+            incidence_gain,
+            dropout_from: dropout_from_deg.to_radians(),
+            outlier_fraction,
+            outlier_range_mm,
+        }
+    }
+
     /// The measured point for a true hit at `point` seen along unit `dir` with surface normal
     /// `normal`, or None if the return dropped out.
     pub fn measure(

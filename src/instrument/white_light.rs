@@ -103,13 +103,13 @@ pub fn scan_white_light(
             });
         }
     }
-    let noise = RangeNoise {
-        sigma_mm: cfg.range_noise_mm,
-        incidence_gain: cfg.incidence_noise_gain,
-        dropout_from: cfg.grazing_dropout_deg.to_radians(),
-        outlier_fraction: cfg.outlier_fraction,
-        outlier_range_mm: cfg.outlier_range_mm,
-    };
+    let noise = RangeNoise::new(
+        cfg.range_noise_mm,
+        cfg.incidence_noise_gain,
+        cfg.grazing_dropout_deg,
+        cfg.outlier_fraction,
+        cfg.outlier_range_mm,
+    );
     let wd = cfg.working_distance_mm;
     let f = &rig.frame;
     // Region of interest: the finger's bounding box projected on the image plane (z = wd in
