@@ -1,0 +1,54 @@
+//! On the synthetic white-light clouds of paper.toml (one partial view, outliers, mixed
+//! colours), colour segmentation, the radius purge and the per-phalanx cylinder fit recover
+//! every phalanx axis within 0.1°, seeing only the cloud, the paints and the nominal radii.
+
+mod common;
+
+use digitus::instrument::acquire_white_light;
+use digitus::physics::Mechanism;
+use digitus::reconstruct::{fit_phalanx, nearest_colour, radius_inliers};
+use rapier3d_f64::glamx::DVec3;
+
+#[test]
+fn white_light_phalanx_axes_within_a_tenth_of_a_degree() {
+    let s = common::paper();
+    let m = Mechanism::from_scenario(&s);
+    let paints = s.instruments.white_light.colours;
+    let run = acquire_white_light(&s, 1, None).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, scan) in run.scans.iter().enumerate() {
+        let class = nearest_colour(&scan.colours, &paints);
+        for j in 0..3 {
+            let pts: Vec<[f64; 3]> = scan
+                .points
+                .iter()
+                .zip(&class)
+                .filter(|(_, c)| **c == j)
+                .map(|(p, _)| p.to_array())
+                .collect();
+            let keep = radius_inliers(&pts, 0.6, 3);
+            let pts: Vec<[f64; 3]> = pts
+                .iter()
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(p, _)| *p)
+                .collect();
+            let r = m.radii[j] * 1e3;
+            // A half-visible cylinder's points lie 2r/π in front of its axis: start behind them.
+            let (fit, _) = fit_phalanx(&pts, r, 2.0 * r / std::f64::consts::PI).unwrap();
+            let axis = run
+                .rig
+                .frame
+                .dir_to_instrument(DVec3::from_array(run.truth.poses[k].links[j].axis));
+            let err = DVec3::from_array(fit.direction)
+                .dot(axis)
+                .abs()
+                .min(1.0)
+                .acos()
+                .to_degrees();
+            assert!(err < 0.1, "pose {k}, phalanx {j}: axis off by {err:.4}°");
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("largest white-light axis error over 11 poses × 3 phalanges: {worst:.4}°");
+}
