@@ -352,47 +352,36 @@ fn bad_instrument_settings_are_rejected_clearly() {
         "{e}"
     );
 
-    let o = std::process::Command::new(common::bin())
-        .args([
-            "scan",
-            common::root()
-                .join("scenarios/paper.toml")
-                .to_str()
-                .unwrap(),
-            "--instrument",
-            "sonar",
-            "--motor-deg",
-            "0",
-            "--out",
-            "/tmp/never.ply",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
+    // Bad command-line input: exit code 2 and a message saying what was expected.
+    let dir = tempfile::tempdir().unwrap();
+    let scan = |instrument: &str, motor: &str| {
+        let paper = common::root().join("scenarios/paper.toml");
+        let o = std::process::Command::new(common::bin())
+            .args([
+                "scan",
+                paper.to_str().unwrap(),
+                "--instrument",
+                instrument,
+                "--motor-deg",
+                motor,
+                "--out",
+            ])
+            .arg(dir.path().join("never.ply"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        assert!(!dir.path().join("never.ply").exists());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let e = scan("sonar", "0");
     assert!(
         e.contains("unknown instrument `sonar`") && e.contains("laser"),
         "{e}"
     );
-    let o = std::process::Command::new(common::bin())
-        .args([
-            "scan",
-            common::root()
-                .join("scenarios/paper.toml")
-                .to_str()
-                .unwrap(),
-            "--instrument",
-            "laser",
-            "--motor-deg",
-            "17",
-            "--out",
-            "/tmp/never.ply",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    let e = scan("laser", "17");
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("expected one of the sweep's motor angles")
+        e.contains("expected one of the sweep's motor angles"),
+        "{e}"
     );
 }
 

@@ -23,12 +23,7 @@ fn laser_phalanx_axes_within_a_hundredth_of_a_degree() {
             let axis = run
                 .frame
                 .dir_to_instrument(DVec3::from_array(run.truth.poses[k].links[j].axis));
-            let err = DVec3::from_array(fit.direction)
-                .dot(axis)
-                .abs()
-                .min(1.0)
-                .acos()
-                .to_degrees();
+            let err = common::axis_error_deg(fit.direction, axis);
             assert!(err < 0.01, "pose {k}, phalanx {j}: axis off by {err:.4}°");
             assert!(
                 fit.rms_mm < 0.02,

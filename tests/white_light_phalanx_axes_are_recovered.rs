@@ -40,12 +40,7 @@ fn white_light_phalanx_axes_within_a_tenth_of_a_degree() {
                 .rig
                 .frame
                 .dir_to_instrument(DVec3::from_array(run.truth.poses[k].links[j].axis));
-            let err = DVec3::from_array(fit.direction)
-                .dot(axis)
-                .abs()
-                .min(1.0)
-                .acos()
-                .to_degrees();
+            let err = common::axis_error_deg(fit.direction, axis);
             assert!(err < 0.1, "pose {k}, phalanx {j}: axis off by {err:.4}°");
             worst = worst.max(err);
         }

@@ -10,7 +10,7 @@ use crate::scenario::Scenario;
 
 use super::error::InstrumentError;
 use super::frame::InstrumentFrame;
-use super::laser::{LaserScan, check_laser, scan_laser};
+use super::laser::{LaserScan, scan_laser};
 use super::scene::Scene;
 use super::white_light::{ColourScan, WhiteLightRig, scan_white_light};
 
@@ -103,7 +103,6 @@ pub fn acquire_laser(
     let frame = laser_frame(s, seed);
     let cfg = &s.instruments.laser;
     let (truth, scans) = acquire(s, seed, "laser", poses, |scene, r| {
-        check_laser(cfg, scene)?;
         scan_laser(cfg, scene, &frame, r)
     })?;
     Ok(LaserRun {

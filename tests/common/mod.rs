@@ -18,3 +18,14 @@ pub fn paper_text() -> String {
 pub fn bin() -> &'static Path {
     Path::new(env!("CARGO_BIN_EXE_digitus"))
 }
+
+/// Angle between a fitted axis direction and a true one, degrees (sign-free).
+pub fn axis_error_deg(fitted: [f64; 3], truth: rapier3d_f64::glamx::DVec3) -> f64 {
+    rapier3d_f64::glamx::DVec3::from_array(fitted)
+        .normalize()
+        .dot(truth.normalize())
+        .abs()
+        .min(1.0)
+        .acos()
+        .to_degrees()
+}
