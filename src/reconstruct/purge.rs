@@ -1,46 +1,20 @@
 //! Purge (paper §3.2, first step): drop the points that do not belong to the surface. Here the
 //! isolated ones: a point with fewer than `min_neighbours` others within `radius` mm is an
-//! outlier (the radius-outlier filter of point-cloud libraries). A hash grid of cells one
-//! radius wide makes it O(n); written here rather than pulling in a k-d tree crate because the
-//! neighbourhood query is fixed-radius and the grid is twenty lines.
+//! outlier (the radius-outlier filter of point-cloud libraries). The table and the base leave
+//! white-light clouds by their colour class, before this.
 
-use std::collections::HashMap;
+use super::grid::Grid;
 
 /// For each point, whether it has at least `min_neighbours` other points within `radius`.
 pub fn radius_inliers(points: &[[f64; 3]], radius: f64, min_neighbours: usize) -> Vec<bool> {
-    let key = |p: &[f64; 3]| p.map(|x| (x / radius).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-    for (i, p) in points.iter().enumerate() {
-        grid.entry(key(p)).or_default().push(i);
-    }
-    let r2 = radius * radius;
-    points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let k = key(p);
+    let grid = Grid::new(points, radius);
+    (0..points.len())
+        .map(|i| {
             let mut count = 0usize;
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        if let Some(cell) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
-                            count += cell
-                                .iter()
-                                .filter(|&&j| {
-                                    j != i
-                                        && (0..3)
-                                            .map(|d| (points[j][d] - p[d]).powi(2))
-                                            .sum::<f64>()
-                                            <= r2
-                                })
-                                .count();
-                        }
-                    }
-                }
-                if count >= min_neighbours {
-                    break;
-                }
-            }
+            grid.neighbours(i, |_| {
+                count += 1;
+                count < min_neighbours
+            });
             count >= min_neighbours
         })
         .collect()

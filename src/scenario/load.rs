@@ -494,6 +494,21 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             ),
         ));
     }
+    let r = &s.reconstruct;
+    for (key, v, zero_ok) in [
+        ("loss_scale_sigmas", r.loss_scale_sigmas, false),
+        ("constraint_weight", r.constraint_weight, false),
+        ("purge_radius_mm", r.purge_radius_mm, false),
+        ("vote_radius_mm", r.vote_radius_mm, true),
+    ] {
+        if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+            let bound = if zero_ok { "≥ 0" } else { "> 0" };
+            faults.push((
+                format!("reconstruct.{key}"),
+                format!("expected a finite number {bound}, found {v}"),
+            ));
+        }
+    }
     faults
 }
 

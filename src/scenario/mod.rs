@@ -12,8 +12,9 @@ mod rewrite;
 pub use error::ScenarioError;
 pub use load::{load_file, load_str};
 pub use model::{
-    Actuator, Antagonist, Base, Inclinometer, Instruments, Joint, Joints, LaserArm, Phalanges,
-    PhalanxGeometry, PhysicsSettings, Scenario, Sweep, Table, Variation, WhiteLight,
+    Actuator, Antagonist, Base, FitMethod, Inclinometer, Instruments, Joint, Joints, LaserArm,
+    LossKind, Phalanges, PhalanxGeometry, PhysicsSettings, Reconstruction, Scenario, Sweep, Table,
+    Variation, WhiteLight,
 };
 pub use rewrite::rewrite;
 

@@ -303,6 +303,8 @@ pub struct Scenario {
     pub variation: Variation,
     #[serde(default)]
     pub instruments: Instruments,
+    #[serde(default)]
+    pub reconstruct: Reconstruction,
 }
 
 /// The synthetic instruments. Every default is an assumption unless a source is given.
@@ -490,5 +492,71 @@ pub struct Table {
 impl Default for Table {
     fn default() -> Self {
         Table { offset_mm: 40.0 }
+    }
+}
+
+/// The two formulations of the finger fit (paper §3.3 and the kinematic-chain alternative).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FitMethod {
+    /// Three cylinders, each free (a hinge point and a direction), with the known radii and
+    /// hinge-to-hinge lengths; hinge continuity and the coplanarity of the axes are penalties,
+    /// as the paper describes.
+    #[default]
+    Paper,
+    /// The finger as a planar kinematic chain (base hinge point, plane normal, three in-plane
+    /// angles): coplanarity and hinge continuity hold exactly.
+    Chain,
+}
+
+/// The loss applied to each point's geometric residual.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LossKind {
+    /// Plain least squares.
+    Squared,
+    /// Quadratic within the scale, linear beyond.
+    Huber,
+    /// Logarithmic beyond the scale: far outliers lose their pull almost entirely.
+    #[default]
+    Cauchy,
+}
+
+/// The reconstruction (paper §3.2–3.3): what the pipeline does with the clouds. None of this
+/// is truth; every default is a choice of this implementation (the paper publishes no
+/// weights or thresholds) unless a source is given.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Reconstruction {
+    /// `paper` (default) or `chain`.
+    pub method: FitMethod,
+    /// `squared`, `huber` or `cauchy` (default).
+    pub loss: LossKind,
+    /// The loss scale, in robust standard deviations (1.4826 × MAD) of each phalanx's
+    /// residuals after the per-cylinder start.
+    pub loss_scale_sigmas: f64,
+    /// Weight of the hinge-continuity and coplanarity penalties of the `paper` method, relative
+    /// to all of a pose's points seeing the same error (1 = a 0.01 mm hinge gap costs as much
+    /// as 0.01 mm of misfit at every point).
+    pub constraint_weight: f64,
+    /// Radius-outlier purge: a point needs `purge_min_neighbours` others within this radius.
+    pub purge_radius_mm: f64,
+    pub purge_min_neighbours: usize,
+    /// Colour clean-up (the role of the paper's morphology operations): each point takes the
+    /// majority class of the points within this radius; 0 turns it off.
+    pub vote_radius_mm: f64,
+}
+
+impl Default for Reconstruction {
+    fn default() -> Self {
+        Reconstruction {
+            method: FitMethod::Paper,
+            loss: LossKind::Cauchy,
+            loss_scale_sigmas: 3.0,
+            constraint_weight: 1.0,
+            purge_radius_mm: 0.6,
+            purge_min_neighbours: 3,
+            vote_radius_mm: 0.8,
+        }
     }
 }

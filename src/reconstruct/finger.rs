@@ -1,0 +1,465 @@
+//! The finger fit of paper §3.3: three cylinders of the known radii and hinge-to-hinge lengths
+//! fitted together by nonlinear least squares (Levenberg–Marquardt, `levenberg-marquardt`
+//! crate), in one of two formulations:
+//!
+//! - `paper`: each cylinder free, a hinge point and a direction (15 parameters); the hinge
+//!   continuity (the end of one cylinder is the start of the next) and the coplanarity of the
+//!   axes enter as weighted penalties, as the paper describes;
+//! - `chain`: a planar kinematic chain, the base hinge point, the plane's normal and three
+//!   in-plane angles (8 parameters): continuity and coplanarity hold by construction.
+//!
+//! Each point's residual is its geometric distance to its own cylinder's lateral surface, a
+//! tube of finite length: the distance to the axis minus the radius between the two hinges,
+//! the distance to the tube's rim beyond them. The finite length is what places each cylinder
+//! along its axis. A robust loss (see `loss.rs`) bounds the pull of the points that are not on
+//! the surface (end caps, neighbours' points near a hinge, outliers).
+//!
+//! Parameters are offsets from the start, so the solver starts at zero and no global angle
+//! chart is involved. The Jacobian is analytic per point, chained through the derivatives of
+//! the three axes with respect to the parameters, which are taken by central differences of
+//! the small axis map (a handful of vectors, not the points).
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
+use nalgebra::{DMatrix, DVector, Dyn, Owned, SymmetricEigen, Vector3};
+
+use super::error::ReconstructError;
+use super::loss::RobustLoss;
+use crate::scenario::FitMethod;
+
+pub(crate) type V3 = Vector3<f64>;
+
+/// The three phalanx axes: each cylinder's proximal hinge point and unit direction (towards
+/// the tip), mm, instrument frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Axes {
+    pub hinge: [V3; 3],
+    pub dir: [V3; 3],
+}
+
+/// The solver's account of one fit.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Solved {
+    pub axes: Axes,
+    pub evaluations: usize,
+    pub converged: bool,
+    pub termination: String,
+    /// √(λmax/λmin) of the column-scaled normal matrix at the solution.
+    pub condition_number: f64,
+}
+
+/// Orthonormal pair perpendicular to a unit vector.
+pub(crate) fn perpendiculars(d: V3) -> [V3; 2] {
+    let helper = if d.x.abs() < 0.9 { V3::x() } else { V3::y() };
+    let e1 = d.cross(&helper).normalize();
+    [e1, d.cross(&e1)]
+}
+
+/// The map from parameters (offsets from the start) to the three axes.
+enum Param {
+    Paper {
+        h0: [V3; 3],
+        d0: [V3; 3],
+        e: [[V3; 2]; 3],
+    },
+    Chain {
+        h0: V3,
+        n0: V3,
+        e: [V3; 2],
+        u0: V3,
+        phi0: [f64; 3],
+        length: [f64; 3],
+    },
+}
+
+impl Param {
+    fn new(method: FitMethod, start: &Axes, length: [f64; 3]) -> Param {
+        match method {
+            FitMethod::Paper => Param::Paper {
+                h0: start.hinge,
+                d0: start.dir,
+                e: start.dir.map(perpendiculars),
+            },
+            FitMethod::Chain => {
+                let n0 = plane_normal(&start.dir);
+                let u0 = (start.dir[0] - n0 * n0.dot(&start.dir[0])).normalize();
+                let v0 = n0.cross(&u0);
+                Param::Chain {
+                    h0: start.hinge[0],
+                    n0,
+                    e: perpendiculars(n0),
+                    u0,
+                    phi0: start.dir.map(|d| d.dot(&v0).atan2(d.dot(&u0))),
+                    length,
+                }
+            }
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Param::Paper { .. } => 15,
+            Param::Chain { .. } => 8,
+        }
+    }
+
+    fn axes(&self, x: &[f64]) -> Axes {
+        match self {
+            Param::Paper { h0, d0, e } => Axes {
+                hinge: std::array::from_fn(|j| {
+                    h0[j] + V3::new(x[5 * j], x[5 * j + 1], x[5 * j + 2])
+                }),
+                dir: std::array::from_fn(|j| {
+                    (d0[j] + e[j][0] * x[5 * j + 3] + e[j][1] * x[5 * j + 4]).normalize()
+                }),
+            },
+            Param::Chain {
+                h0,
+                n0,
+                e,
+                u0,
+                phi0,
+                length,
+            } => {
+                let n = (n0 + e[0] * x[3] + e[1] * x[4]).normalize();
+                let u = (u0 - n * n.dot(u0)).normalize();
+                let v = n.cross(&u);
+                let dir: [V3; 3] = std::array::from_fn(|j| {
+                    let phi = phi0[j] + x[5 + j];
+                    u * phi.cos() + v * phi.sin()
+                });
+                let mut hinge = [h0 + V3::new(x[0], x[1], x[2]); 3];
+                for j in 1..3 {
+                    hinge[j] = hinge[j - 1] + dir[j - 1] * length[j - 1];
+                }
+                Axes { hinge, dir }
+            }
+        }
+    }
+}
+
+/// The normal of the plane that best holds three directions (the eigenvector of Σ d dᵀ with the
+/// smallest eigenvalue). For a straight finger it is any perpendicular of the common axis.
+pub(crate) fn plane_normal(dirs: &[V3]) -> V3 {
+    let m = dirs
+        .iter()
+        .fold(nalgebra::Matrix3::zeros(), |a, d| a + d * d.transpose());
+    let eig = SymmetricEigen::new(m);
+    let k = eig.eigenvalues.imin();
+    eig.eigenvectors.column(k).into_owned().normalize()
+}
+
+/// Geometric residual of a point to the lateral surface of a tube (hinge `h`, unit direction
+/// `d`, length `l`, radius `radius`), with its gradient with respect to `h` and to `d` (taken
+/// as a free vector).
+#[inline]
+pub(crate) fn tube_residual(p: &V3, h: &V3, d: &V3, l: f64, radius: f64) -> (f64, V3, V3) {
+    let w = p - h;
+    let t = w.dot(d);
+    let perp = w - d * t;
+    let rho = perp.norm().max(1e-12);
+    let n = perp / rho;
+    let e = rho - radius;
+    // ∂e/∂h = −n, ∂e/∂d = −t·n (n ⟂ d).
+    let overshoot = if t < 0.0 {
+        t
+    } else if t > l {
+        t - l
+    } else {
+        return (e, -n, -n * t);
+    };
+    // Beyond a hinge: distance to the rim, signed as the radial part (the sign is a gauge:
+    // residual and gradient flip together, the least-squares model is the same).
+    let q = (e * e + overshoot * overshoot).sqrt().max(1e-300);
+    let s = if e < 0.0 { -1.0 } else { 1.0 };
+    let (de, dt) = (s * e / q, s * overshoot / q);
+    // ∂t/∂h = −d, ∂t/∂d = w.
+    (s * q, -n * de - d * dt, -n * (t * de) + w * dt)
+}
+
+struct Problem<'a> {
+    clouds: [&'a [V3]; 3],
+    radius: [f64; 3],
+    length: [f64; 3],
+    loss: [RobustLoss; 3],
+    param: Param,
+    /// Multiplies the penalty residuals of the paper formulation (0 for the chain).
+    penalty: f64,
+    /// Mean length, mm: turns the coplanarity triple product into a length.
+    mean_length: f64,
+    x: DVector<f64>,
+}
+
+const PENALTIES: usize = 7;
+
+impl Problem<'_> {
+    fn rows(&self) -> usize {
+        self.clouds.iter().map(|c| c.len()).sum::<usize>()
+            + if self.penalty > 0.0 { PENALTIES } else { 0 }
+    }
+
+    fn penalties(&self, a: &Axes) -> [f64; PENALTIES] {
+        let mut out = [0.0; PENALTIES];
+        for j in 0..2 {
+            let gap = a.hinge[j] + a.dir[j] * self.length[j] - a.hinge[j + 1];
+            for k in 0..3 {
+                out[3 * j + k] = self.penalty * gap[k];
+            }
+        }
+        out[6] = self.penalty * self.mean_length * a.dir[0].cross(&a.dir[1]).dot(&a.dir[2]);
+        out
+    }
+
+    fn residuals_at(&self, x: &[f64]) -> DVector<f64> {
+        let a = self.param.axes(x);
+        let mut r = DVector::zeros(self.rows());
+        let mut i = 0;
+        for j in 0..3 {
+            for p in self.clouds[j] {
+                let (e, _, _) =
+                    tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
+                r[i] = self.loss[j].apply(e).0;
+                i += 1;
+            }
+        }
+        if self.penalty > 0.0 {
+            for v in self.penalties(&a) {
+                r[i] = v;
+                i += 1;
+            }
+        }
+        r
+    }
+
+    /// ∂(hinge_j, dir_j)/∂x for each phalanx (6 × n each), by central differences of the axis
+    /// map, and the same for the penalties.
+    fn axis_derivatives(&self, x: &[f64]) -> ([DMatrix<f64>; 3], DMatrix<f64>) {
+        let n = self.param.len();
+        let mut g: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(6, n));
+        let mut gp = DMatrix::zeros(PENALTIES, n);
+        let mut xp = x.to_vec();
+        const H: f64 = 1e-6;
+        for k in 0..n {
+            xp[k] = x[k] + H;
+            let plus = self.param.axes(&xp);
+            xp[k] = x[k] - H;
+            let minus = self.param.axes(&xp);
+            xp[k] = x[k];
+            for j in 0..3 {
+                let dh = (plus.hinge[j] - minus.hinge[j]) / (2.0 * H);
+                let dd = (plus.dir[j] - minus.dir[j]) / (2.0 * H);
+                for a in 0..3 {
+                    g[j][(a, k)] = dh[a];
+                    g[j][(3 + a, k)] = dd[a];
+                }
+            }
+            if self.penalty > 0.0 {
+                let (pp, pm) = (self.penalties(&plus), self.penalties(&minus));
+                for r in 0..PENALTIES {
+                    gp[(r, k)] = (pp[r] - pm[r]) / (2.0 * H);
+                }
+            }
+        }
+        (g, gp)
+    }
+
+    fn jacobian_at(&self, x: &[f64]) -> DMatrix<f64> {
+        let a = self.param.axes(x);
+        let n = self.param.len();
+        let (g, gp) = self.axis_derivatives(x);
+        let mut jac = DMatrix::zeros(self.rows(), n);
+        let mut i = 0;
+        for j in 0..3 {
+            // The parameters this phalanx's axis depends on (5 of 15 for the paper method).
+            let active: Vec<usize> = (0..n)
+                .filter(|&k| (0..6).any(|q| g[j][(q, k)] != 0.0))
+                .collect();
+            for p in self.clouds[j] {
+                let (e, gh, gd) =
+                    tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
+                let s = self.loss[j].apply(e).1;
+                let grad = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
+                for &k in &active {
+                    let mut v = 0.0;
+                    for (q, gq) in grad.iter().enumerate() {
+                        v += gq * g[j][(q, k)];
+                    }
+                    jac[(i, k)] = s * v;
+                }
+                i += 1;
+            }
+        }
+        if self.penalty > 0.0 {
+            for r in 0..PENALTIES {
+                for k in 0..n {
+                    jac[(i, k)] = gp[(r, k)];
+                }
+                i += 1;
+            }
+        }
+        jac
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.x.copy_from(x);
+    }
+    fn params(&self) -> DVector<f64> {
+        self.x.clone()
+    }
+    fn residuals(&self) -> Option<DVector<f64>> {
+        Some(self.residuals_at(self.x.as_slice()))
+    }
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        Some(self.jacobian_at(self.x.as_slice()))
+    }
+}
+
+/// Everything the finger fit needs besides the points.
+pub(crate) struct FitSetup {
+    pub method: FitMethod,
+    pub radius: [f64; 3],
+    pub length: [f64; 3],
+    pub loss: [RobustLoss; 3],
+    /// Penalty weight relative to all points seeing the same error (paper method only).
+    pub constraint_weight: f64,
+}
+
+/// Fits the three cylinders from `start`.
+pub(crate) fn solve(
+    clouds: [&[V3]; 3],
+    start: &Axes,
+    setup: &FitSetup,
+) -> Result<Solved, ReconstructError> {
+    let total: usize = clouds.iter().map(|c| c.len()).sum();
+    let param = Param::new(setup.method, start, setup.length);
+    let n = param.len();
+    let penalty = match setup.method {
+        FitMethod::Paper => setup.constraint_weight * (total as f64).sqrt(),
+        FitMethod::Chain => 0.0,
+    };
+    let problem = Problem {
+        clouds,
+        radius: setup.radius,
+        length: setup.length,
+        loss: setup.loss,
+        param,
+        penalty,
+        mean_length: setup.length.iter().sum::<f64>() / 3.0,
+        x: DVector::zeros(n),
+    };
+    let (solved, report) = LevenbergMarquardt::new()
+        .with_patience(50)
+        .minimize(problem);
+    if let TerminationReason::Numerical(what) | TerminationReason::User(what) = report.termination {
+        return Err(ReconstructError::Solver(format!(
+            "the finger fit failed: non-finite {what}"
+        )));
+    }
+    let x = solved.x.as_slice().to_vec();
+    let axes = solved.param.axes(&x);
+    if !axes
+        .hinge
+        .iter()
+        .chain(&axes.dir)
+        .all(|v| v.iter().all(|c| c.is_finite()))
+    {
+        return Err(ReconstructError::Solver(
+            "the finger fit ended on non-finite axes".into(),
+        ));
+    }
+    let condition_number = condition(&solved.jacobian_at(&x));
+    Ok(Solved {
+        axes,
+        evaluations: report.number_of_evaluations,
+        converged: report.termination.was_successful(),
+        termination: format!("{:?}", report.termination),
+        condition_number,
+    })
+}
+
+/// √(λmax/λmin) of JᵀJ after scaling every column to unit length: how well the points pin the
+/// parameters down (1 is perfect; above ~1e8 some combination is not observable). Capped at
+/// 1e16.
+fn condition(jac: &DMatrix<f64>) -> f64 {
+    let mut jtj = jac.transpose() * jac;
+    let n = jtj.nrows();
+    let scale: Vec<f64> = (0..n)
+        .map(|k| 1.0 / jtj[(k, k)].sqrt().max(1e-300))
+        .collect();
+    for r in 0..n {
+        for c in 0..n {
+            jtj[(r, c)] *= scale[r] * scale[c];
+        }
+    }
+    let eig = SymmetricEigen::new(jtj).eigenvalues;
+    let (lo, hi) = (eig.min(), eig.max());
+    if lo <= 0.0 || !lo.is_finite() {
+        1e16
+    } else {
+        (hi / lo).sqrt().min(1e16)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tube_gradients_match_finite_differences() {
+        let h = V3::new(1.0, -2.0, 0.5);
+        let d = V3::new(0.8, 0.5, -0.2).normalize();
+        for p in [
+            V3::new(5.0, 3.0, 2.0),   // inside the extent
+            V3::new(-3.0, -4.0, 1.0), // before the hinge
+            V3::new(30.0, 12.0, 1.0), // beyond the end
+        ] {
+            let (_, gh, gd) = tube_residual(&p, &h, &d, 20.0, 4.0);
+            let eps = 1e-6;
+            for k in 0..3 {
+                let mut dp = V3::zeros();
+                dp[k] = eps;
+                let f = |h: V3, d: V3| tube_residual(&p, &h, &d, 20.0, 4.0).0;
+                let nh = (f(h + dp, d) - f(h - dp, d)) / (2.0 * eps);
+                let nd = (f(h, d + dp) - f(h, d - dp)) / (2.0 * eps);
+                assert!(
+                    (gh[k] - nh).abs() < 1e-6,
+                    "∂/∂h{k} at {p:?}: {} vs {nh}",
+                    gh[k]
+                );
+                assert!(
+                    (gd[k] - nd).abs() < 1e-6,
+                    "∂/∂d{k} at {p:?}: {} vs {nd}",
+                    gd[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_chain_map_is_coplanar_and_continuous() {
+        let start = Axes {
+            hinge: [
+                V3::zeros(),
+                V3::new(40.0, 0.0, 0.0),
+                V3::new(60.0, 10.0, 0.0),
+            ],
+            dir: [
+                V3::x(),
+                V3::new(0.9, 0.44, 0.0).normalize(),
+                V3::new(0.3, 0.95, 0.05).normalize(),
+            ],
+        };
+        let p = Param::new(FitMethod::Chain, &start, [40.0, 25.0, 20.0]);
+        let a = p.axes(&[0.1, -0.2, 0.3, 0.05, -0.02, 0.1, 0.2, -0.1]);
+        let n = a.dir[0].cross(&a.dir[1]).normalize();
+        assert!(a.dir[2].dot(&n).abs() < 1e-12);
+        for j in 0..2 {
+            assert!((a.hinge[j] + a.dir[j] * [40.0, 25.0][j] - a.hinge[j + 1]).norm() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! A hash grid of cubic cells one query radius wide: the fixed-radius neighbourhood queries of
+//! the purge and the colour vote in O(n). Written here rather than pulling in a k-d tree
+//! crate because the query radius is fixed and the grid is a few lines.
+
+use std::collections::HashMap;
+
+pub(crate) struct Grid<'a> {
+    points: &'a [[f64; 3]],
+    radius: f64,
+    cells: HashMap<[i64; 3], Vec<usize>>,
+}
+
+impl<'a> Grid<'a> {
+    pub(crate) fn new(points: &'a [[f64; 3]], radius: f64) -> Grid<'a> {
+        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for (i, p) in points.iter().enumerate() {
+            cells.entry(key(p, radius)).or_default().push(i);
+        }
+        Grid {
+            points,
+            radius,
+            cells,
+        }
+    }
+
+    /// Calls `visit` with the index of every other point within the radius of point `i`, until
+    /// `visit` returns false.
+    pub(crate) fn neighbours(&self, i: usize, mut visit: impl FnMut(usize) -> bool) {
+        let p = self.points[i];
+        let k = key(&p, self.radius);
+        let r2 = self.radius * self.radius;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(cell) = self.cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                        continue;
+                    };
+                    for &j in cell {
+                        let q = self.points[j];
+                        let d2 =
+                            (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+                        if j != i && d2 <= r2 && !visit(j) {
+                            return;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
+    p.map(|x| (x / radius).floor() as i64)
+}

@@ -1,0 +1,104 @@
+//! On paper.toml's 11 poses with the default instrument noise, the whole pipeline (purge,
+//! split, minimax start, three-cylinder fit, joint angles), seeing only the clouds and the
+//! nominal radii and lengths, recovers the joint angles within the targets: RMS
+//! ≤ 0.1° per phalanx for the laser and ≤ 0.5° for the white light, in both formulations.
+
+mod common;
+
+use digitus::instrument::{acquire_laser, acquire_white_light};
+use digitus::physics::TruthSweep;
+use digitus::reconstruct::{
+    FingerFit, NominalFinger, View, fit_finger, split_by_colour, split_labelled, sweep_angles,
+};
+use digitus::scenario::{FitMethod, Scenario};
+
+/// RMS error per phalanx of the reconstructed angles against the truth defined the same way
+/// (proximal relative to the reference pose).
+fn rms_errors(fits: &[FingerFit], truth: &TruthSweep) -> [f64; 3] {
+    let refs: Vec<Option<&FingerFit>> = fits.iter().map(Some).collect();
+    let angles = sweep_angles(&refs).unwrap();
+    let r = angles.reference_pose;
+    let mut sum = [0.0; 3];
+    for (k, a) in angles.joint_deg.iter().enumerate() {
+        let a = a.unwrap();
+        let t = truth.poses[k].joints;
+        let t0 = truth.poses[r].joints[0];
+        let truth_deg = [
+            (t[0] - t0).to_degrees(),
+            t[1].to_degrees(),
+            t[2].to_degrees(),
+        ];
+        for j in 0..3 {
+            sum[j] += (a[j] - truth_deg[j]).powi(2);
+        }
+    }
+    sum.map(|s| (s / fits.len() as f64).sqrt())
+}
+
+fn with_method(method: FitMethod) -> Scenario {
+    let mut s = common::paper();
+    s.reconstruct.method = method;
+    s
+}
+
+#[test]
+fn laser_angles_within_a_tenth_of_a_degree_rms() {
+    let s = common::paper();
+    let finger = NominalFinger::from_scenario(&s);
+    let run = acquire_laser(&s, 1, None).unwrap();
+    for method in [FitMethod::Paper, FitMethod::Chain] {
+        let s = with_method(method);
+        let fits: Vec<FingerFit> = run
+            .scans
+            .iter()
+            .map(|scan| {
+                let clouds = scan
+                    .clouds
+                    .clone()
+                    .map(|c| c.iter().map(|p| p.to_array()).collect());
+                let split = split_labelled(clouds, &s.reconstruct).unwrap();
+                fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
+            })
+            .collect();
+        let rms = rms_errors(&fits, &run.truth);
+        eprintln!("laser, {method:?}: RMS error {rms:.4?}°");
+        for f in &fits {
+            eprintln!("  {:?}", f.diagnostics);
+        }
+        assert!(rms.iter().all(|e| *e <= 0.1), "laser {method:?}: {rms:?}");
+    }
+}
+
+#[test]
+fn white_light_angles_within_half_a_degree_rms() {
+    let s = common::paper();
+    let finger = NominalFinger::from_scenario(&s);
+    let run = acquire_white_light(&s, 1, None).unwrap();
+    for method in [FitMethod::Paper, FitMethod::Chain] {
+        let s = with_method(method);
+        let fits: Vec<FingerFit> = run
+            .scans
+            .iter()
+            .map(|scan| {
+                let pts: Vec<[f64; 3]> = scan.points.iter().map(|p| p.to_array()).collect();
+                let split = split_by_colour(
+                    &pts,
+                    &scan.colours,
+                    &s.instruments.white_light.colours,
+                    &s.reconstruct,
+                )
+                .unwrap();
+                fit_finger(&split, &finger, &s.reconstruct, View::Partial).unwrap()
+            })
+            .collect();
+        let rms = rms_errors(&fits, &run.truth);
+        eprintln!("white light, {method:?}: RMS error {rms:.4?}°");
+        for f in &fits {
+            eprintln!("  {:?}", f.diagnostics);
+        }
+        assert!(
+            rms.iter().all(|e| *e <= 0.5),
+            "white light {method:?}: {rms:?}"
+        );
+    }
+}
