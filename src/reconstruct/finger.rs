@@ -1,6 +1,6 @@
 //! The finger fit of paper §3.3: three cylinders of the known radii and hinge-to-hinge lengths
-//! fitted together by nonlinear least squares (Levenberg–Marquardt, `levenberg-marquardt`
-//! crate), in one of two formulations:
+//! fitted together by nonlinear least squares (Levenberg–Marquardt
+//! on the normal equations, `solver.rs`), in one of two formulations:
 //!
 //! - `paper`: each cylinder free, a hinge point and a direction (15 parameters); the hinge
 //!   continuity (the end of one cylinder is the start of the next) and the coplanarity of the
@@ -19,11 +19,11 @@
 //! the three axes with respect to the parameters, which are taken by central differences of
 //! the small axis map (a handful of vectors, not the points).
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
-use nalgebra::{DMatrix, DVector, Dyn, Owned, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 use super::error::ReconstructError;
 use super::loss::RobustLoss;
+use super::solver::{NormalProblem, accumulate, condition_number, minimise, symmetrise};
 use crate::scenario::FitMethod;
 
 pub(crate) type V3 = Vector3<f64>;
@@ -186,17 +186,11 @@ struct Problem<'a> {
     penalty: f64,
     /// Mean length, mm: turns the coplanarity triple product into a length.
     mean_length: f64,
-    x: DVector<f64>,
 }
 
 const PENALTIES: usize = 7;
 
 impl Problem<'_> {
-    fn rows(&self) -> usize {
-        self.clouds.iter().map(|c| c.len()).sum::<usize>()
-            + if self.penalty > 0.0 { PENALTIES } else { 0 }
-    }
-
     fn penalties(&self, a: &Axes) -> [f64; PENALTIES] {
         let mut out = [0.0; PENALTIES];
         for j in 0..2 {
@@ -209,25 +203,20 @@ impl Problem<'_> {
         out
     }
 
-    fn residuals_at(&self, x: &[f64]) -> DVector<f64> {
+    fn cost_at(&self, x: &[f64]) -> f64 {
         let a = self.param.axes(x);
-        let mut r = DVector::zeros(self.rows());
-        let mut i = 0;
+        let mut cost = 0.0;
         for j in 0..3 {
             for p in self.clouds[j] {
                 let (e, _, _) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
-                r[i] = self.loss[j].apply(e).0;
-                i += 1;
+                cost += self.loss[j].apply(e).0.powi(2);
             }
         }
         if self.penalty > 0.0 {
-            for v in self.penalties(&a) {
-                r[i] = v;
-                i += 1;
-            }
+            cost += self.penalties(&a).iter().map(|v| v * v).sum::<f64>();
         }
-        r
+        cost
     }
 
     /// ∂(hinge_j, dir_j)/∂x for each phalanx (6 × n each), by central differences of the axis
@@ -262,60 +251,58 @@ impl Problem<'_> {
         (g, gp)
     }
 
-    fn jacobian_at(&self, x: &[f64]) -> DMatrix<f64> {
+    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
         let a = self.param.axes(x);
         let n = self.param.len();
         let (g, gp) = self.axis_derivatives(x);
-        let mut jac = DMatrix::zeros(self.rows(), n);
-        let mut i = 0;
+        let mut cost = 0.0;
+        let mut row = Vec::with_capacity(n);
         for j in 0..3 {
             // The parameters this phalanx's axis depends on (5 of 15 for the paper method).
             let active: Vec<usize> = (0..n)
                 .filter(|&k| (0..6).any(|q| g[j][(q, k)] != 0.0))
                 .collect();
+            let cols: Vec<[f64; 6]> = active
+                .iter()
+                .map(|&k| std::array::from_fn(|q| g[j][(q, k)]))
+                .collect();
             for p in self.clouds[j] {
                 let (e, gh, gd) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
-                let s = self.loss[j].apply(e).1;
+                let (r, s) = self.loss[j].apply(e);
                 let grad = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
-                for &k in &active {
-                    let mut v = 0.0;
-                    for (q, gq) in grad.iter().enumerate() {
-                        v += gq * g[j][(q, k)];
-                    }
-                    jac[(i, k)] = s * v;
-                }
-                i += 1;
+                row.clear();
+                row.extend(
+                    cols.iter()
+                        .map(|c| s * (0..6).map(|q| grad[q] * c[q]).sum::<f64>()),
+                );
+                accumulate(jtj, jtr, &active, &row, r);
+                cost += r * r;
             }
         }
         if self.penalty > 0.0 {
-            for r in 0..PENALTIES {
-                for k in 0..n {
-                    jac[(i, k)] = gp[(r, k)];
-                }
-                i += 1;
+            let all: Vec<usize> = (0..n).collect();
+            for (r, v) in self.penalties(&a).into_iter().enumerate() {
+                row.clear();
+                row.extend((0..n).map(|k| gp[(r, k)]));
+                accumulate(jtj, jtr, &all, &row, v);
+                cost += v * v;
             }
         }
-        jac
+        symmetrise(jtj);
+        cost
     }
 }
 
-impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, Dyn>;
-    type ParameterStorage = Owned<f64, Dyn>;
-
-    fn set_params(&mut self, x: &DVector<f64>) {
-        self.x.copy_from(x);
+impl NormalProblem for Problem<'_> {
+    fn len(&self) -> usize {
+        self.param.len()
     }
-    fn params(&self) -> DVector<f64> {
-        self.x.clone()
+    fn cost(&self, x: &[f64]) -> f64 {
+        self.cost_at(x)
     }
-    fn residuals(&self) -> Option<DVector<f64>> {
-        Some(self.residuals_at(self.x.as_slice()))
-    }
-    fn jacobian(&self) -> Option<DMatrix<f64>> {
-        Some(self.jacobian_at(self.x.as_slice()))
+    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+        self.assemble(x, jtj, jtr)
     }
 }
 
@@ -350,18 +337,14 @@ pub(crate) fn solve(
         param,
         penalty,
         mean_length: setup.length.iter().sum::<f64>() / 3.0,
-        x: DVector::zeros(n),
     };
-    let (solved, report) = LevenbergMarquardt::new()
-        .with_patience(50)
-        .minimize(problem);
-    if let TerminationReason::Numerical(what) | TerminationReason::User(what) = report.termination {
-        return Err(ReconstructError::Solver(format!(
-            "the finger fit failed: non-finite {what}"
-        )));
+    let (x, report) = minimise(&problem, vec![0.0; n]);
+    if !report.cost.is_finite() {
+        return Err(ReconstructError::Solver(
+            "the finger fit met non-finite residuals".into(),
+        ));
     }
-    let x = solved.x.as_slice().to_vec();
-    let axes = solved.param.axes(&x);
+    let axes = problem.param.axes(&x);
     if !axes
         .hinge
         .iter()
@@ -372,37 +355,13 @@ pub(crate) fn solve(
             "the finger fit ended on non-finite axes".into(),
         ));
     }
-    let condition_number = condition(&solved.jacobian_at(&x));
     Ok(Solved {
         axes,
-        evaluations: report.number_of_evaluations,
-        converged: report.termination.was_successful(),
-        termination: format!("{:?}", report.termination),
-        condition_number,
+        evaluations: report.evaluations,
+        converged: report.converged,
+        termination: report.termination.to_string(),
+        condition_number: condition_number(&report.jtj),
     })
-}
-
-/// √(λmax/λmin) of JᵀJ after scaling every column to unit length: how well the points pin the
-/// parameters down (1 is perfect; above ~1e8 some combination is not observable). Capped at
-/// 1e16.
-fn condition(jac: &DMatrix<f64>) -> f64 {
-    let mut jtj = jac.transpose() * jac;
-    let n = jtj.nrows();
-    let scale: Vec<f64> = (0..n)
-        .map(|k| 1.0 / jtj[(k, k)].sqrt().max(1e-300))
-        .collect();
-    for r in 0..n {
-        for c in 0..n {
-            jtj[(r, c)] *= scale[r] * scale[c];
-        }
-    }
-    let eig = SymmetricEigen::new(jtj).eigenvalues;
-    let (lo, hi) = (eig.min(), eig.max());
-    if lo <= 0.0 || !lo.is_finite() {
-        1e16
-    } else {
-        (hi / lo).sqrt().min(1e16)
-    }
 }
 
 #[cfg(test)]

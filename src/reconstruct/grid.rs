@@ -4,15 +4,19 @@
 
 use std::collections::HashMap;
 
+/// A fixed-seed fast hasher (foldhash, already in the tree through hashbrown): SipHash took a
+/// tenth of a laser pose's reconstruction in the cell lookups.
+type Cells = HashMap<[i64; 3], Vec<usize>, foldhash::fast::FixedState>;
+
 pub(crate) struct Grid<'a> {
     points: &'a [[f64; 3]],
     radius: f64,
-    cells: HashMap<[i64; 3], Vec<usize>>,
+    cells: Cells,
 }
 
 impl<'a> Grid<'a> {
     pub(crate) fn new(points: &'a [[f64; 3]], radius: f64) -> Grid<'a> {
-        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        let mut cells = Cells::default();
         for (i, p) in points.iter().enumerate() {
             cells.entry(key(p, radius)).or_default().push(i);
         }
@@ -29,9 +33,14 @@ impl<'a> Grid<'a> {
         let p = self.points[i];
         let k = key(&p, self.radius);
         let r2 = self.radius * self.radius;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
+        // The point's own cell first: a search that stops early mostly ends there.
+        for (dx, dy, dz) in std::iter::once((0, 0, 0)).chain(
+            (-1..=1)
+                .flat_map(|x| (-1..=1).flat_map(move |y| (-1..=1).map(move |z| (x, y, z))))
+                .filter(|&o| o != (0, 0, 0)),
+        ) {
+            {
+                {
                     let Some(cell) = self.cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
                         continue;
                     };
@@ -49,6 +58,6 @@ impl<'a> Grid<'a> {
     }
 }
 
-fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
+pub(crate) fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
     p.map(|x| (x / radius).floor() as i64)
 }

@@ -5,7 +5,8 @@
 //! Solved exactly: the largest distance from a line through the centroid c with unit normal n
 //! is max |(pᵢ − c)·n|, half the width of Q = {pᵢ − c} ∪ {c − pᵢ} across n. conv(Q) is
 //! symmetric about the origin, and the minimum width of a convex polygon is attained across
-//! one of its edges. Hence: hull of Q (Andrew's monotone chain, O(n log n)), then each hull
+//! one of its edges. Hence: hull of Q (Andrew's monotone chain, O(n log n), after an O(n)
+//! filter of the points that cannot be hull vertices), then each hull
 //! edge's direction scored by the hull's support across it (O(h²) in the hull size). The brute
 //! force over all candidate edges is kept as the tests' oracle.
 
@@ -19,7 +20,7 @@ fn cross(o: P2, a: P2, b: P2) -> f64 {
 
 /// Convex hull, counter-clockwise, without collinear points.
 fn hull(mut pts: Vec<P2>) -> Vec<P2> {
-    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     pts.dedup();
     if pts.len() < 3 {
         return pts;
@@ -42,6 +43,51 @@ fn hull(mut pts: Vec<P2>) -> Vec<P2> {
     upper.pop();
     lower.extend(upper);
     lower
+}
+
+/// The points that can be hull vertices: those not strictly inside the octagon of the extreme
+/// points along eight directions (Akl–Toussaint). For a phalanx's projection, a dense filled
+/// strip, this drops most points in O(n) before the O(n log n) sort.
+fn hull_candidates(pts: &[P2]) -> Vec<P2> {
+    const DIRS: [P2; 8] = [
+        [1.0, 0.0],
+        [1.0, 1.0],
+        [0.0, 1.0],
+        [-1.0, 1.0],
+        [-1.0, 0.0],
+        [-1.0, -1.0],
+        [0.0, -1.0],
+        [1.0, -1.0],
+    ];
+    let mut poly: Vec<P2> = DIRS
+        .iter()
+        .map(|d| {
+            *pts.iter()
+                .max_by(|a, b| (a[0] * d[0] + a[1] * d[1]).total_cmp(&(b[0] * d[0] + b[1] * d[1])))
+                .expect("at least one point")
+        })
+        .collect();
+    poly.dedup();
+    while poly.len() > 1 && poly.first() == poly.last() {
+        poly.pop();
+    }
+    if poly.len() < 3 {
+        return pts.to_vec();
+    }
+    let m = poly.len();
+    pts.iter()
+        .copied()
+        .filter(|&p| (0..m).any(|i| cross(poly[i], poly[(i + 1) % m], p) <= 0.0))
+        .collect()
+}
+
+/// The hull of {pᵢ} ∪ {−pᵢ}: the hull of the union of the two hulls, so the sort sees only the
+/// candidates of one half.
+fn symmetric_hull(pts: &[P2]) -> Vec<P2> {
+    let half = hull(hull_candidates(pts));
+    let mut both = half.clone();
+    both.extend(half.iter().map(|p| [-p[0], -p[1]]));
+    hull(both)
 }
 
 fn centroid(points: &[P2]) -> P2 {
@@ -82,12 +128,8 @@ pub fn width_2d(points: &[P2], dir: P2) -> f64 {
 pub fn minimax_direction_2d(points: &[P2]) -> Result<(P2, f64), ReconstructError> {
     check(points)?;
     let c = centroid(points);
-    let mut q: Vec<P2> = Vec::with_capacity(2 * points.len());
-    for p in points {
-        let d = [p[0] - c[0], p[1] - c[1]];
-        q.push(d);
-        q.push([-d[0], -d[1]]);
-    }
+    // The centred points; Q is them and their reflections.
+    let q: Vec<P2> = points.iter().map(|p| [p[0] - c[0], p[1] - c[1]]).collect();
     let scale = q
         .iter()
         .map(|d| d[0].abs().max(d[1].abs()))
@@ -95,7 +137,7 @@ pub fn minimax_direction_2d(points: &[P2]) -> Result<(P2, f64), ReconstructError
     if scale == 0.0 {
         return Err(ReconstructError::Degenerate);
     }
-    let h = hull(q);
+    let h = symmetric_hull(&q);
     if h.len() < 3 {
         // All points on one line through the centroid: that line, at distance zero.
         let far = h

@@ -17,6 +17,8 @@ mod nominal;
 mod pipeline;
 mod purge;
 mod segment;
+mod solver;
+mod sweep;
 mod vote;
 
 pub use angles::{SweepAngles, sweep_angles};
@@ -32,4 +34,5 @@ pub use pipeline::{
 };
 pub use purge::radius_inliers;
 pub use segment::nearest_colour;
+pub use sweep::{Pipeline, PoseCloud, PoseReconstruction, SplitSummary, SweepReconstruction};
 pub use vote::majority_vote;

@@ -154,6 +154,10 @@ pub struct FitDiagnostics {
     pub residual_rms_mm: [f64; 3],
     /// 1.4826 × median |residual| per phalanx: the noise the fit sees, outliers aside.
     pub robust_sigma_mm: [f64; 3],
+    /// Share of each phalanx's points farther than three robust σ from its surface: end caps,
+    /// neighbours' points near the hinges, outliers. The robust loss bounds their pull; they
+    /// dominate `residual_rms_mm`.
+    pub off_surface_fraction: [f64; 3],
     /// Largest distance of the six cylinder end points from their least-squares plane.
     pub coplanarity_mm: f64,
     /// Distance from the end of each cylinder to the start of the next (proximal–medial,
@@ -189,12 +193,7 @@ fn v(p: &[f64; 3]) -> V3 {
 }
 
 fn robust_sigma(res: impl Iterator<Item = f64>) -> f64 {
-    let mut abs: Vec<f64> = res.map(f64::abs).collect();
-    if abs.is_empty() {
-        return 0.0;
-    }
-    abs.sort_by(f64::total_cmp);
-    1.4826 * abs[abs.len() / 2]
+    super::cylinder::robust_sigma(res.collect())
 }
 
 /// Fits the finger to one pose's phalanx clouds, seeing only the clouds and the nominal
@@ -313,6 +312,7 @@ pub fn fit_finger(
             })
             .collect()
     });
+    let sigma_fit: [f64; 3] = std::array::from_fn(|j| robust_sigma(res[j].iter().copied()));
     let ends: [V3; 3] = std::array::from_fn(|j| a.hinge[j] + a.dir[j] * finger.length_mm[j]);
     let corners: Vec<V3> = a.hinge.iter().chain(&ends).copied().collect();
     let mean = corners.iter().sum::<V3>() / 6.0;
@@ -335,7 +335,12 @@ pub fn fit_finger(
             residual_rms_mm: std::array::from_fn(|j| {
                 (res[j].iter().map(|r| r * r).sum::<f64>() / res[j].len().max(1) as f64).sqrt()
             }),
-            robust_sigma_mm: std::array::from_fn(|j| robust_sigma(res[j].iter().copied())),
+            robust_sigma_mm: sigma_fit,
+            off_surface_fraction: std::array::from_fn(|j| {
+                let limit = 3.0 * sigma_fit[j];
+                res[j].iter().filter(|r| r.abs() > limit).count() as f64
+                    / res[j].len().max(1) as f64
+            }),
             coplanarity_mm,
             hinge_gap_mm: [0, 1].map(|j| (ends[j] - a.hinge[j + 1]).norm()),
             band_points_removed,

@@ -1,0 +1,93 @@
+//! Reconstruction throughput (target ≥ 5 M points/s per core through the cylinder fit): a
+//! 50 000-point laser phalanx cloud through the per-cylinder fit, a 10 000-point white-light
+//! cloud through the whole pose pipeline (split, start fits, three-cylinder fit) in both
+//! formulations, and a whole laser pose (~100 000 points) for scale. One thread.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
+use digitus::physics::{Mechanism, RunConditions, simulate_sweep};
+use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View, fit_phalanx};
+use digitus::scenario::FitMethod;
+
+fn bench(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+    let mut s = digitus::scenario::load_file(&path).unwrap();
+    // Finer laser lines so one phalanx holds 50 000 points.
+    s.instruments.laser.line_pitch_mm = 0.45;
+    let m = Mechanism::from_scenario(&s);
+    let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+    let scene = Scene::new(&m, &sweep.poses[4], Some(s.instruments.table.offset_mm));
+    let mut r = digitus::rng::stream(1, "bench", 0);
+    let laser = scan_laser(&s.instruments.laser, &scene, &laser_frame(&s, 1), &mut r).unwrap();
+    let proximal: Vec<[f64; 3]> = laser.clouds[0]
+        .iter()
+        .take(50_000)
+        .map(|p| p.to_array())
+        .collect();
+    assert_eq!(proximal.len(), 50_000, "the laser phalanx cloud is short");
+    let wl = scan_white_light(
+        &s.instruments.white_light,
+        &scene,
+        &white_light_rig(&s, 1).unwrap(),
+        &mut r,
+    )
+    .unwrap();
+    // Every k-th point: 10 000 points spread over the whole view.
+    let step = wl.points.len() / 10_000;
+    let wl_cloud = PoseCloud::Coloured {
+        points: wl
+            .points
+            .iter()
+            .step_by(step)
+            .take(10_000)
+            .map(|p| p.to_array())
+            .collect(),
+        colours: wl.colours.iter().step_by(step).take(10_000).copied().collect(),
+    };
+    let laser_cloud = PoseCloud::Labelled(
+        laser
+            .clouds
+            .clone()
+            .map(|c| c.iter().map(|p| p.to_array()).collect()),
+    );
+    let finger = NominalFinger::from_scenario(&s);
+    let radius = finger.radius_mm[0];
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("reconstruct");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(50_000));
+    g.bench_function("laser_phalanx_50k_cylinder_fit", |b| {
+        b.iter(|| fit_phalanx(&proximal, radius, 0.0).unwrap())
+    });
+    for method in [FitMethod::Paper, FitMethod::Chain] {
+        let mut settings = s.reconstruct.clone();
+        settings.method = method;
+        let pipeline = Pipeline {
+            finger,
+            settings: &settings,
+            view: View::Partial,
+            paints: &s.instruments.white_light.colours,
+        };
+        g.throughput(Throughput::Elements(10_000));
+        g.bench_function(format!("white_light_10k_pose_{method:?}"), |b| {
+            b.iter(|| pool.install(|| pipeline.pose(&wl_cloud).fit.unwrap()))
+        });
+        let pipeline = Pipeline {
+            view: View::Complete,
+            ..pipeline
+        };
+        let n: usize = laser.clouds.iter().map(Vec::len).sum();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("laser_pose_{n}_{method:?}"), |b| {
+            b.iter(|| pool.install(|| pipeline.pose(&laser_cloud).fit.unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
