@@ -1,12 +1,12 @@
 //! Reconstruction throughput (target ≥ 5 M points/s per core through the cylinder fit): a
-//! 50 000-point laser phalanx cloud through the per-cylinder fit, a 10 000-point white-light
-//! cloud through the whole pose pipeline (split, start fits, three-cylinder fit) in both
+//! 50 000-point laser phalanx cloud through the per-cylinder fit, a white-light view of about
+//! 10 000 points (every 8th pixel) through the whole pose pipeline and through the fits alone (split, start fits, three-cylinder fit) in both
 //! formulations, and a whole laser pose (~100 000 points) for scale. One thread.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
 use digitus::physics::{Mechanism, RunConditions, simulate_sweep};
-use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View, fit_phalanx};
+use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View, fit_finger, fit_phalanx};
 use digitus::scenario::FitMethod;
 
 fn bench(c: &mut Criterion) {
@@ -25,24 +25,14 @@ fn bench(c: &mut Criterion) {
         .map(|p| p.to_array())
         .collect();
     assert_eq!(proximal.len(), 50_000, "the laser phalanx cloud is short");
-    let wl = scan_white_light(
-        &s.instruments.white_light,
-        &scene,
-        &white_light_rig(&s, 1).unwrap(),
-        &mut r,
-    )
-    .unwrap();
-    // Every k-th point: 10 000 points spread over the whole view.
-    let step = wl.points.len() / 10_000;
+    // Every 8th pixel instead of every 3rd: a whole white-light view of about 10 000 points.
+    let mut coarse = s.instruments.white_light.clone();
+    coarse.pixel_step = 8;
+    let wl = scan_white_light(&coarse, &scene, &white_light_rig(&s, 1).unwrap(), &mut r).unwrap();
+    let wl_points = wl.points.len() as u64;
     let wl_cloud = PoseCloud::Coloured {
-        points: wl
-            .points
-            .iter()
-            .step_by(step)
-            .take(10_000)
-            .map(|p| p.to_array())
-            .collect(),
-        colours: wl.colours.iter().step_by(step).take(10_000).copied().collect(),
+        points: wl.points.iter().map(|p| p.to_array()).collect(),
+        colours: wl.colours.clone(),
     };
     let laser_cloud = PoseCloud::Labelled(
         laser
@@ -66,16 +56,27 @@ fn bench(c: &mut Criterion) {
     for method in [FitMethod::Paper, FitMethod::Chain] {
         let mut settings = s.reconstruct.clone();
         settings.method = method;
+        // The coarse view's points stand 0.6 mm apart: neighbourhoods to match.
+        settings.purge_radius_mm = 1.5;
+        settings.vote_radius_mm = 2.0;
         let pipeline = Pipeline {
             finger,
             settings: &settings,
             view: View::Partial,
             paints: &s.instruments.white_light.colours,
         };
-        g.throughput(Throughput::Elements(10_000));
-        g.bench_function(format!("white_light_10k_pose_{method:?}"), |b| {
+        g.throughput(Throughput::Elements(wl_points));
+        g.bench_function(format!("white_light_{wl_points}_pose_{method:?}"), |b| {
             b.iter(|| pool.install(|| pipeline.pose(&wl_cloud).fit.unwrap()))
         });
+        // The cylinder fits alone (start fits and three-cylinder fit), on the split cloud.
+        let split = pipeline.split(&wl_cloud).unwrap();
+        let n: usize = split.clouds.iter().map(Vec::len).sum();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(
+            format!("white_light_{wl_points}_fit_only_{method:?}"),
+            |b| b.iter(|| fit_finger(&split, &finger, &settings, View::Partial).unwrap()),
+        );
         let pipeline = Pipeline {
             view: View::Complete,
             ..pipeline

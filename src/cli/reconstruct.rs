@@ -257,7 +257,11 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
                             .join("/"),
                         format!("{:.2e}", d.coplanarity_mm),
                         d.evaluations.to_string(),
-                        if d.converged { "yes".into() } else { "NO".into() },
+                        if d.converged {
+                            "yes".into()
+                        } else {
+                            "NO".into()
+                        },
                         format!("{:.0}", d.condition_number),
                     ]);
                 }

@@ -146,7 +146,7 @@ pub fn fit_cylinder(
 /// The robust start of [`fit_phalanx`] works on an even subsample of at most this many points;
 /// the final fit uses every inlier. Measured on a 50 000-point laser phalanx: the start on all
 /// points took two thirds of the fit's time and moved the final axis by less than 1e-9°.
-const START_POINTS: usize = 6000;
+const START_POINTS: usize = 4000;
 
 /// 1.4826 × the median of |r| over the selected residuals: a robust σ. O(n).
 pub(crate) fn robust_sigma(mut abs: Vec<f64>) -> f64 {
@@ -166,6 +166,18 @@ pub(crate) fn robust_sigma(mut abs: Vec<f64>) -> f64 {
 /// then on all points. `behind` moves the start along +z of the instrument frame (the
 /// observation direction) for partial views. Returns the fit and which points it kept.
 pub fn fit_phalanx(
+    points: &[[f64; 3]],
+    radius: f64,
+    behind: f64,
+) -> Result<(CylinderFit, Vec<bool>), ReconstructError> {
+    let (fit, keep) = start_phalanx(points, radius, behind)?;
+    let fit = fit_cylinder(&select(points, &keep), radius, fit.point, fit.direction)?;
+    Ok((fit, keep))
+}
+
+/// [`fit_phalanx`] without its last pass: the fit of the subsample's inliers, and which of all
+/// the points lie within three robust σ of it. The finger fit starts from this.
+pub(crate) fn start_phalanx(
     points: &[[f64; 3]],
     radius: f64,
     behind: f64,
@@ -207,7 +219,6 @@ pub fn fit_phalanx(
     .max(1e-6);
     let res = residuals(points, radius, &fit);
     let keep: Vec<bool> = res.iter().map(|r| r.abs() <= 3.0 * sigma).collect();
-    let fit = fit_cylinder(&select(points, &keep), radius, fit.point, fit.direction)?;
     Ok((fit, keep))
 }
 

@@ -262,20 +262,29 @@ impl Problem<'_> {
             let active: Vec<usize> = (0..n)
                 .filter(|&k| (0..6).any(|q| g[j][(q, k)] != 0.0))
                 .collect();
-            let cols: Vec<[f64; 6]> = active
+            // Its nonzero axis derivatives: (column among `active`, component, value); 9 for
+            // the paper method instead of the 30 of the dense 6 × 5 block.
+            let terms: Vec<(usize, usize, f64)> = active
                 .iter()
-                .map(|&k| std::array::from_fn(|q| g[j][(q, k)]))
+                .enumerate()
+                .flat_map(|(a, &k)| {
+                    let gj = &g[j];
+                    (0..6).filter_map(move |q| {
+                        let v = gj[(q, k)];
+                        (v != 0.0).then_some((a, q, v))
+                    })
+                })
                 .collect();
+            row.resize(active.len(), 0.0);
             for p in self.clouds[j] {
                 let (e, gh, gd) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
                 let (r, s) = self.loss[j].apply(e);
-                let grad = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
-                row.clear();
-                row.extend(
-                    cols.iter()
-                        .map(|c| s * (0..6).map(|q| grad[q] * c[q]).sum::<f64>()),
-                );
+                let grad = [s * gh.x, s * gh.y, s * gh.z, s * gd.x, s * gd.y, s * gd.z];
+                row.fill(0.0);
+                for &(a, q, v) in &terms {
+                    row[a] += grad[q] * v;
+                }
                 accumulate(jtj, jtr, &active, &row, r);
                 cost += r * r;
             }
@@ -317,7 +326,30 @@ pub(crate) struct FitSetup {
 }
 
 /// Fits the three cylinders from `start`.
+/// Above this many points the fit first runs on an even subsample of about this size and
+/// then on all points from there: the subsample does the travelling, the full set the last
+/// two or three iterations. The optimum is the full set's; measured on the laser poses it
+/// halves the passes over the points.
+const COARSE_POINTS: usize = 3000;
+
 pub(crate) fn solve(
+    clouds: [&[V3]; 3],
+    start: &Axes,
+    setup: &FitSetup,
+) -> Result<Solved, ReconstructError> {
+    let total: usize = clouds.iter().map(|c| c.len()).sum();
+    if total <= 3 * COARSE_POINTS {
+        return solve_once(clouds, start, setup);
+    }
+    let stride = total.div_ceil(COARSE_POINTS);
+    let sub: [Vec<V3>; 3] = clouds.map(|c| c.iter().step_by(stride).copied().collect());
+    let coarse = solve_once([&sub[0], &sub[1], &sub[2]], start, setup)?;
+    let mut fine = solve_once(clouds, &coarse.axes, setup)?;
+    fine.evaluations += coarse.evaluations;
+    Ok(fine)
+}
+
+fn solve_once(
     clouds: [&[V3]; 3],
     start: &Axes,
     setup: &FitSetup,

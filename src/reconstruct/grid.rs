@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 /// A fixed-seed fast hasher (foldhash, already in the tree through hashbrown): SipHash took a
 /// tenth of a laser pose's reconstruction in the cell lookups.
-type Cells = HashMap<[i64; 3], Vec<usize>, foldhash::fast::FixedState>;
+type Cells = HashMap<u64, Vec<usize>, foldhash::fast::FixedState>;
 
 pub(crate) struct Grid<'a> {
     points: &'a [[f64; 3]],
@@ -18,7 +18,7 @@ impl<'a> Grid<'a> {
     pub(crate) fn new(points: &'a [[f64; 3]], radius: f64) -> Grid<'a> {
         let mut cells = Cells::default();
         for (i, p) in points.iter().enumerate() {
-            cells.entry(key(p, radius)).or_default().push(i);
+            cells.entry(pack(key(p, radius))).or_default().push(i);
         }
         Grid {
             points,
@@ -41,7 +41,8 @@ impl<'a> Grid<'a> {
         ) {
             {
                 {
-                    let Some(cell) = self.cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                    let Some(cell) = self.cells.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz]))
+                    else {
                         continue;
                     };
                     for &j in cell {
@@ -60,4 +61,13 @@ impl<'a> Grid<'a> {
 
 pub(crate) fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
     p.map(|x| (x / radius).floor() as i64)
+}
+
+/// A cell key in one word, 21 bits per axis: cells 2²¹ apart (a kilometre at the radii used
+/// here) share a word, which only merges their candidate lists; every candidate's distance is
+/// still tested. Hashing one word instead of three took the lookups from a quarter of the
+/// colour vote's time to a few per cent.
+pub(crate) fn pack(k: [i64; 3]) -> u64 {
+    const M: i64 = (1 << 21) - 1;
+    (((k[0] & M) as u64) << 42) | (((k[1] & M) as u64) << 21) | ((k[2] & M) as u64)
 }

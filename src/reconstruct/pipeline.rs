@@ -1,8 +1,8 @@
 //! One pose through the paper's pipeline (§3.2–3.3): purge, split into phalanges, minimax
-//! start, per-cylinder start fit, hinge-band clean-up, then the three-cylinder fit.
+//! start, per-cylinder start fit (`start_phalanx`), hinge-band clean-up, then the three-cylinder fit.
 //!
 //! The paper starts its three-cylinder fit from the minimax directions (eq. 9). Here each
-//! cylinder is first fitted alone from that direction (`fit_phalanx`), which gives the fit a
+//! cylinder is first fitted alone from that direction (`start_phalanx`), which gives the fit a
 //! start on the axis side of a partial arc, a point on each axis, the robust scale of each
 //! phalanx's residuals (the loss scale) and the points that belong to a neighbour; the joint
 //! fit's optimum does not depend on the start when it converges, but from the bare minimax
@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use super::cylinder::{CylinderFit, fit_phalanx, residuals};
+use super::cylinder::{CylinderFit, residuals, start_phalanx};
 use super::error::ReconstructError;
 use super::finger::{Axes, FitSetup, V3, plane_normal, solve, tube_residual};
 use super::loss::RobustLoss;
@@ -212,7 +212,7 @@ pub fn fit_finger(
             View::Complete => 0.0,
             View::Partial => 2.0 * r / std::f64::consts::PI,
         };
-        starts.push(fit_phalanx(&clouds.clouds[j], r, behind).map_err(|e| e.in_phalanx(j))?);
+        starts.push(start_phalanx(&clouds.clouds[j], r, behind).map_err(|e| e.in_phalanx(j))?);
     }
     let sigma: [f64; 3] = std::array::from_fn(|j| {
         let res = residuals(&clouds.clouds[j], finger.radius_mm[j], &starts[j].0);

@@ -31,7 +31,8 @@ pub(crate) struct Report {
     pub iterations: usize,
     pub converged: bool,
     pub termination: &'static str,
-    /// JᵀJ at the solution (for the conditioning figure).
+    /// JᵀJ at the last assembly, the solution or a converged step before it (for the
+    /// conditioning figure).
     pub jtj: DMatrix<f64>,
     pub cost: f64,
 }
@@ -119,11 +120,8 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
                     cost = new_cost;
                     termination = if small_step { "step" } else { "cost" };
                     converged = true;
-                    // Leave JᵀJ at the accepted point for the conditioning figure.
-                    jtj.fill(0.0);
-                    jtr.fill(0.0);
-                    p.normal_equations(&x, &mut jtj, &mut jtr);
-                    evaluations += 1;
+                    // JᵀJ stays the one assembled a (negligible) step before: good enough for
+                    // the conditioning figure, and one pass over the points cheaper.
                     break 'outer;
                 }
                 break;
@@ -213,7 +211,12 @@ mod tests {
         fn cost(&self, x: &[f64]) -> f64 {
             (10.0 * (x[1] - x[0] * x[0])).powi(2) + (1.0 - x[0]).powi(2)
         }
-        fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+        fn normal_equations(
+            &self,
+            x: &[f64],
+            jtj: &mut DMatrix<f64>,
+            jtr: &mut DVector<f64>,
+        ) -> f64 {
             let r = [10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]];
             let rows = [[-20.0 * x[0], 10.0], [-1.0, 0.0]];
             for (row, ri) in rows.iter().zip(r) {
@@ -228,7 +231,10 @@ mod tests {
     fn finds_the_rosenbrock_minimum() {
         let (x, report) = minimise(&Rosenbrock, vec![-1.2, 1.0]);
         assert!(report.converged, "{report:?}");
-        assert!((x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8, "{x:?}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8,
+            "{x:?}"
+        );
     }
 
     #[test]

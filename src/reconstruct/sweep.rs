@@ -7,7 +7,9 @@ use rayon::prelude::*;
 use super::angles::{SweepAngles, sweep_angles};
 use super::error::ReconstructError;
 use super::nominal::NominalFinger;
-use super::pipeline::{FingerFit, PhalanxClouds, View, fit_finger, split_by_colour, split_labelled};
+use super::pipeline::{
+    FingerFit, PhalanxClouds, View, fit_finger, split_by_colour, split_labelled,
+};
 use crate::scenario::Reconstruction;
 
 /// One pose's cloud as an instrument delivers it, mm, instrument frame.

@@ -13,9 +13,9 @@
 
 use std::collections::HashMap;
 
-use super::grid::key;
+use super::grid::{key, pack};
 
-type Map<V> = HashMap<[i64; 3], V, foldhash::fast::FixedState>;
+type Packed<V> = HashMap<u64, V, foldhash::fast::FixedState>;
 
 /// The majority class of each point's voxel block; ties keep the point's own class.
 /// `classes[i] < n_classes` for every point; a `radius` of 0 turns the vote off.
@@ -29,33 +29,49 @@ pub fn majority_vote(
         return classes.to_vec();
     }
     let size = radius * 2.0 / 3.0;
-    let mut counts: Map<Vec<u32>> = Map::default();
-    for (p, &c) in points.iter().zip(classes) {
-        counts.entry(key(p, size)).or_insert_with(|| vec![0; n_classes])[c] += 1;
-    }
-    let mut block: Map<Vec<u32>> = Map::default();
-    for k in counts.keys() {
-        let mut sum = vec![0u32; n_classes];
+    let nc = n_classes;
+    // Voxel → slot; per slot the class counts, then the block sums.
+    let mut slot: Packed<usize> = Packed::default();
+    let mut cells: Vec<[i64; 3]> = Vec::new();
+    let mut counts: Vec<u32> = Vec::new();
+    let point_slot: Vec<usize> = points
+        .iter()
+        .zip(classes)
+        .map(|(p, &c)| {
+            let k = key(p, size);
+            let s = *slot.entry(pack(k)).or_insert_with(|| {
+                cells.push(k);
+                counts.extend(std::iter::repeat_n(0, nc));
+                cells.len() - 1
+            });
+            counts[s * nc + c] += 1;
+            s
+        })
+        .collect();
+    let mut block = vec![0u32; counts.len()];
+    for (s, k) in cells.iter().enumerate() {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    if let Some(c) = counts.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
-                        sum.iter_mut().zip(c).for_each(|(s, c)| *s += c);
+                    if let Some(&o) = slot.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz])) {
+                        for c in 0..nc {
+                            block[s * nc + c] += counts[o * nc + c];
+                        }
                     }
                 }
             }
         }
-        block.insert(*k, sum);
     }
-    points
+    point_slot
         .iter()
         .zip(classes)
-        .map(|(p, &own)| {
-            let sum = &block[&key(p, size)];
-            let (best, n) = sum
-                .iter()
-                .enumerate()
-                .fold((own, sum[own]), |b, (k, &c)| if c > b.1 { (k, c) } else { b });
+        .map(|(&s, &own)| {
+            let sum = &block[s * nc..(s + 1) * nc];
+            let (best, n) =
+                sum.iter().enumerate().fold(
+                    (own, sum[own]),
+                    |b, (k, &c)| if c > b.1 { (k, c) } else { b },
+                );
             if n > sum[own] { best } else { own }
         })
         .collect()
@@ -91,7 +107,10 @@ mod tests {
         let classes: Vec<usize> = pts.iter().map(|p| usize::from(p[0] >= 1.0)).collect();
         let voted = majority_vote(&pts, &classes, 2, 0.3);
         let changed = voted.iter().zip(&classes).filter(|(a, b)| a != b).count();
-        assert!(changed <= 10, "{changed} points changed class at a clean boundary");
+        assert!(
+            changed <= 10,
+            "{changed} points changed class at a clean boundary"
+        );
     }
 
     #[test]
