@@ -195,3 +195,29 @@ fn validate_command_exit_codes() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
 }
+
+#[test]
+fn unknown_reconstruction_method() {
+    let t = edit("reconstruct", "method", "method = \"ransac\"");
+    reject(
+        &t,
+        "reconstruct.method",
+        "method = \"ransac\"",
+        &["unknown variant", "paper", "chain"],
+    );
+}
+
+#[test]
+fn non_positive_loss_scale() {
+    let t = edit(
+        "reconstruct",
+        "loss_scale_sigmas",
+        "loss_scale_sigmas = 0.0",
+    );
+    reject(
+        &t,
+        "reconstruct.loss_scale_sigmas",
+        "loss_scale_sigmas = 0.0",
+        &["> 0"],
+    );
+}

@@ -188,6 +188,18 @@ pub(crate) fn start_phalanx(
         .iter()
         .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
         .map(|x| x / n);
+    // Points on (or near) one line leave the cylinder's axis undetermined: a line is a
+    // generator of every cylinder through it.
+    let spread = points
+        .iter()
+        .map(|p| {
+            let w = Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+            w.cross(&Vector3::from(d0)).norm()
+        })
+        .fold(0.0, f64::max);
+    if !(spread > 0.05 * radius) {
+        return Err(ReconstructError::Degenerate);
+    }
     let start = [c[0], c[1], c[2] + behind];
     let stride = points.len().div_ceil(START_POINTS).max(1);
     let sub: Vec<[f64; 3]> = points.iter().step_by(stride).copied().collect();

@@ -19,6 +19,19 @@ pub enum ReconstructError {
     },
     #[error("{0}")]
     Solver(String),
+    #[error("the finger fit did not converge ({termination} after {evaluations} evaluations)")]
+    NotConverged {
+        termination: String,
+        evaluations: usize,
+    },
+    #[error(
+        "the {phalanx} phalanx's points do not lie on a cylinder of its nominal radius          ({radius_mm} mm): robust residual spread {sigma_mm:.3} mm"
+    )]
+    PoorFit {
+        phalanx: Phalanx,
+        sigma_mm: f64,
+        radius_mm: f64,
+    },
     #[error("{0}")]
     Input(String),
 }

@@ -120,12 +120,13 @@ pub fn split_by_colour(
         }
     }
     for (j, c) in split.into_iter().enumerate() {
-        if c.is_empty() {
+        let (kept, dropped) = purge(c, settings);
+        // Empty, or only isolated stray points (mixed colours along another body's edge).
+        if kept.is_empty() {
             return Err(ReconstructError::EmptyClass {
                 phalanx: crate::scenario::Phalanx::ALL[j],
             });
         }
-        let (kept, dropped) = purge(c, settings);
         out.clouds[j] = kept;
         out.purged += dropped;
     }
@@ -313,6 +314,23 @@ pub fn fit_finger(
             .collect()
     });
     let sigma_fit: [f64; 3] = std::array::from_fn(|j| robust_sigma(res[j].iter().copied()));
+    if !solved.converged {
+        return Err(ReconstructError::NotConverged {
+            termination: solved.termination,
+            evaluations: solved.evaluations,
+        });
+    }
+    // A fit whose typical residual is a tenth of the radius has not found the phalanx: the
+    // angles it would give mean nothing.
+    for j in 0..3 {
+        if !(sigma_fit[j] <= 0.1 * finger.radius_mm[j]) {
+            return Err(ReconstructError::PoorFit {
+                phalanx: crate::scenario::Phalanx::ALL[j],
+                sigma_mm: sigma_fit[j],
+                radius_mm: finger.radius_mm[j],
+            });
+        }
+    }
     let ends: [V3; 3] = std::array::from_fn(|j| a.hinge[j] + a.dir[j] * finger.length_mm[j]);
     let corners: Vec<V3> = a.hinge.iter().chain(&ends).copied().collect();
     let mean = corners.iter().sum::<V3>() / 6.0;
