@@ -1,5 +1,5 @@
-//! Every parallel part of digitus (calibration starts, instrument poses) gives bit-identical
-//! results on one thread and on several.
+//! Every parallel part of digitus (calibration starts, instrument poses, reconstructed poses)
+//! gives bit-identical results on one thread and on several.
 
 mod common;
 
@@ -65,4 +65,41 @@ fn calibration_is_identical_on_one_and_two_threads() {
             .collect::<Vec<_>>()
     );
     assert_eq!(a.scenario, b.scenario);
+}
+
+#[test]
+fn reconstruction_is_identical_on_one_and_two_threads() {
+    use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View};
+    let s = common::paper();
+    let run = acquire_laser(&s, 3, Some(&[0, 4, 8, 10])).unwrap();
+    let clouds: Vec<PoseCloud> = run
+        .scans
+        .iter()
+        .map(|sc| {
+            PoseCloud::Labelled(
+                sc.clouds
+                    .clone()
+                    .map(|c| c.iter().map(|p| p.to_array()).collect()),
+            )
+        })
+        .collect();
+    let pipeline = Pipeline {
+        finger: NominalFinger::from_scenario(&s),
+        settings: &s.reconstruct,
+        view: View::Complete,
+        paints: &[],
+    };
+    let bits = |n: usize| {
+        on_threads(n, || {
+            let sweep = pipeline.sweep(&clouds);
+            sweep
+                .angles
+                .unwrap()
+                .joint_deg
+                .iter()
+                .flat_map(|a| a.unwrap().map(f64::to_bits))
+                .collect::<Vec<u64>>()
+        })
+    };
+    assert_eq!(bits(1), bits(2));
 }
