@@ -35,10 +35,28 @@ fn rms_errors(fits: &[FingerFit], truth: &TruthSweep) -> [f64; 3] {
     sum.map(|s| (s / fits.len() as f64).sqrt())
 }
 
-fn with_method(method: FitMethod) -> Scenario {
-    let mut s = common::paper();
-    s.reconstruct.method = method;
-    s
+/// Fits every scan of a run with both formulations and checks the RMS errors against `limit`.
+fn check<T>(
+    instrument: &str,
+    scans: &[T],
+    truth: &TruthSweep,
+    limit: f64,
+    fit: impl Fn(&T, &Scenario) -> FingerFit,
+) {
+    for method in [FitMethod::Paper, FitMethod::Chain] {
+        let mut s = common::paper();
+        s.reconstruct.method = method;
+        let fits: Vec<FingerFit> = scans.iter().map(|scan| fit(scan, &s)).collect();
+        let rms = rms_errors(&fits, truth);
+        eprintln!("{instrument}, {method:?}: RMS error {rms:.4?}°");
+        for f in &fits {
+            eprintln!("  {:?}", f.diagnostics);
+        }
+        assert!(
+            rms.iter().all(|e| *e <= limit),
+            "{instrument} {method:?}: {rms:?}"
+        );
+    }
 }
 
 #[test]
@@ -46,27 +64,14 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
     let s = common::paper();
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_laser(&s, 1, None).unwrap();
-    for method in [FitMethod::Paper, FitMethod::Chain] {
-        let s = with_method(method);
-        let fits: Vec<FingerFit> = run
-            .scans
-            .iter()
-            .map(|scan| {
-                let clouds = scan
-                    .clouds
-                    .clone()
-                    .map(|c| c.iter().map(|p| p.to_array()).collect());
-                let split = split_labelled(clouds, &s.reconstruct).unwrap();
-                fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
-            })
-            .collect();
-        let rms = rms_errors(&fits, &run.truth);
-        eprintln!("laser, {method:?}: RMS error {rms:.4?}°");
-        for f in &fits {
-            eprintln!("  {:?}", f.diagnostics);
-        }
-        assert!(rms.iter().all(|e| *e <= 0.1), "laser {method:?}: {rms:?}");
-    }
+    check("laser", &run.scans, &run.truth, 0.1, |scan, s| {
+        let clouds = scan
+            .clouds
+            .clone()
+            .map(|c| c.iter().map(|p| p.to_array()).collect());
+        let split = split_labelled(clouds, &s.reconstruct).unwrap();
+        fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
+    });
 }
 
 #[test]
@@ -74,31 +79,15 @@ fn white_light_angles_within_half_a_degree_rms() {
     let s = common::paper();
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_white_light(&s, 1, None).unwrap();
-    for method in [FitMethod::Paper, FitMethod::Chain] {
-        let s = with_method(method);
-        let fits: Vec<FingerFit> = run
-            .scans
-            .iter()
-            .map(|scan| {
-                let pts: Vec<[f64; 3]> = scan.points.iter().map(|p| p.to_array()).collect();
-                let split = split_by_colour(
-                    &pts,
-                    &scan.colours,
-                    &s.instruments.white_light.colours,
-                    &s.reconstruct,
-                )
-                .unwrap();
-                fit_finger(&split, &finger, &s.reconstruct, View::Partial).unwrap()
-            })
-            .collect();
-        let rms = rms_errors(&fits, &run.truth);
-        eprintln!("white light, {method:?}: RMS error {rms:.4?}°");
-        for f in &fits {
-            eprintln!("  {:?}", f.diagnostics);
-        }
-        assert!(
-            rms.iter().all(|e| *e <= 0.5),
-            "white light {method:?}: {rms:?}"
-        );
-    }
+    check("white light", &run.scans, &run.truth, 0.5, |scan, s| {
+        let pts: Vec<[f64; 3]> = scan.points.iter().map(|p| p.to_array()).collect();
+        let split = split_by_colour(
+            &pts,
+            &scan.colours,
+            &s.instruments.white_light.colours,
+            &s.reconstruct,
+        )
+        .unwrap();
+        fit_finger(&split, &finger, &s.reconstruct, View::Partial).unwrap()
+    });
 }

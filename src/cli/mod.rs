@@ -56,31 +56,7 @@ enum Command {
     /// Run the paper's reconstruction on PLY clouds (mm, instrument frame), one file per pose
     /// in sweep order (the first is the proximal reference), and print the joint angles and
     /// the fit diagnostics. Exit 1 if any pose failed (the others are still reported).
-    Reconstruct {
-        /// Scenario giving the finger's nominal radii and lengths, the paints and the
-        /// reconstruction settings ([reconstruct]).
-        #[arg(long)]
-        finger: PathBuf,
-        /// laser (a `label` per vertex: 0 proximal, 1 medial, 2 distal) or white_light (red,
-        /// green, blue per vertex).
-        #[arg(long)]
-        instrument: String,
-        /// One PLY per pose.
-        files: Vec<PathBuf>,
-        /// Per-phalanx laser clouds instead: one of each per pose, repeated for several poses.
-        #[arg(long)]
-        proximal: Vec<PathBuf>,
-        #[arg(long)]
-        medial: Vec<PathBuf>,
-        #[arg(long)]
-        distal: Vec<PathBuf>,
-        /// Override the scenario's method: paper or chain.
-        #[arg(long)]
-        method: Option<String>,
-        /// Print JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    Reconstruct(reconstruct::Args),
     /// Check a scenario file: exit 0 if valid, 2 if not.
     Validate { scenario: PathBuf },
     /// Fit the tendon and spring parameters to target curves.
@@ -128,28 +104,7 @@ pub fn main() -> ExitCode {
             json,
         } => truth::run(&scenario, seed, json),
         Command::Validate { scenario } => validate::run(&scenario),
-        Command::Reconstruct {
-            finger,
-            instrument,
-            files,
-            proximal,
-            medial,
-            distal,
-            method,
-            json,
-        } => match method.as_deref().map(parse_method).transpose() {
-            Err(e) => Err(e),
-            Ok(method) => reconstruct::run(reconstruct::Args {
-                finger,
-                instrument,
-                files,
-                proximal,
-                medial,
-                distal,
-                method,
-                json,
-            }),
-        },
+        Command::Reconstruct(args) => reconstruct::run(args),
         Command::Scan {
             scenario,
             instrument,
@@ -177,16 +132,6 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
         }
-    }
-}
-
-fn parse_method(m: &str) -> Result<digitus::scenario::FitMethod, Failure> {
-    match m {
-        "paper" => Ok(digitus::scenario::FitMethod::Paper),
-        "chain" => Ok(digitus::scenario::FitMethod::Chain),
-        other => Err(Failure::Input(anyhow::anyhow!(
-            "--method {other}: expected paper or chain"
-        ))),
     }
 }
 

@@ -14,15 +14,31 @@ use digitus::scenario::{FitMethod, Phalanx};
 
 use super::Failure;
 
+#[derive(clap::Args)]
 pub(crate) struct Args {
-    pub finger: PathBuf,
-    pub instrument: String,
-    pub files: Vec<PathBuf>,
-    pub proximal: Vec<PathBuf>,
-    pub medial: Vec<PathBuf>,
-    pub distal: Vec<PathBuf>,
-    pub method: Option<FitMethod>,
-    pub json: bool,
+    /// Scenario giving the finger's nominal radii and lengths, the paints and the
+    /// reconstruction settings ([reconstruct]).
+    #[arg(long)]
+    finger: PathBuf,
+    /// laser (a `label` per vertex: 0 proximal, 1 medial, 2 distal) or white_light (red,
+    /// green, blue per vertex).
+    #[arg(long)]
+    instrument: String,
+    /// One PLY per pose.
+    files: Vec<PathBuf>,
+    /// Per-phalanx laser clouds instead: one of each per pose, repeated for several poses.
+    #[arg(long)]
+    proximal: Vec<PathBuf>,
+    #[arg(long)]
+    medial: Vec<PathBuf>,
+    #[arg(long)]
+    distal: Vec<PathBuf>,
+    /// Override the scenario's method.
+    #[arg(long, value_parser = ["paper", "chain"])]
+    method: Option<String>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 fn read(path: &Path) -> Result<PlyCloud, String> {
@@ -66,8 +82,10 @@ fn coloured(path: &Path) -> Result<PoseCloud, String> {
 
 pub(crate) fn run(a: Args) -> Result<(), Failure> {
     let mut s = digitus::scenario::load_file(&a.finger)?;
-    if let Some(m) = a.method {
-        s.reconstruct.method = m;
+    match a.method.as_deref() {
+        Some("chain") => s.reconstruct.method = FitMethod::Chain,
+        Some(_) => s.reconstruct.method = FitMethod::Paper,
+        None => {}
     }
     let instrument: Instrument = a
         .instrument
