@@ -25,6 +25,24 @@ fn bench(c: &mut Criterion) {
         .map(|p| p.to_array())
         .collect();
     assert_eq!(proximal.len(), 50_000, "the laser phalanx cloud is short");
+    // One phalanx of the full-resolution white-light view: 10 000 of its points, through the
+    // per-cylinder fit (partial arc, start behind it).
+    let full = scan_white_light(
+        &s.instruments.white_light,
+        &scene,
+        &white_light_rig(&s, 1).unwrap(),
+        &mut r,
+    )
+    .unwrap();
+    let wl_phalanx: Vec<[f64; 3]> = full
+        .points
+        .iter()
+        .zip(&full.truth)
+        .filter(|(_, t)| t.body == digitus::instrument::Body::Proximal)
+        .take(10_000)
+        .map(|(p, _)| p.to_array())
+        .collect();
+    assert_eq!(wl_phalanx.len(), 10_000, "the white-light phalanx cloud is short");
     // Every 8th pixel instead of every 3rd: a whole white-light view of about 10 000 points.
     let mut coarse = s.instruments.white_light.clone();
     coarse.pixel_step = 8;
@@ -52,6 +70,10 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(50_000));
     g.bench_function("laser_phalanx_50k_cylinder_fit", |b| {
         b.iter(|| fit_phalanx(&proximal, radius, 0.0).unwrap())
+    });
+    g.throughput(Throughput::Elements(10_000));
+    g.bench_function("white_light_phalanx_10k_cylinder_fit", |b| {
+        b.iter(|| fit_phalanx(&wl_phalanx, radius, 2.0 * radius / std::f64::consts::PI).unwrap())
     });
     for method in [FitMethod::Paper, FitMethod::Chain] {
         let mut settings = s.reconstruct.clone();
