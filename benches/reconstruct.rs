@@ -42,7 +42,11 @@ fn bench(c: &mut Criterion) {
         .take(10_000)
         .map(|(p, _)| p.to_array())
         .collect();
-    assert_eq!(wl_phalanx.len(), 10_000, "the white-light phalanx cloud is short");
+    assert_eq!(
+        wl_phalanx.len(),
+        10_000,
+        "the white-light phalanx cloud is short"
+    );
     // Every 8th pixel instead of every 3rd: a whole white-light view of about 10 000 points.
     let mut coarse = s.instruments.white_light.clone();
     coarse.pixel_step = 8;
