@@ -1,12 +1,14 @@
 //! One pose through the paper's pipeline (§3.2–3.3): purge, split into phalanges, minimax
-//! start, per-cylinder start fit (`start_phalanx`), hinge-band clean-up, then the three-cylinder fit.
+//! start, per-cylinder start fit (`start_phalanx`), hinge-band clean-up, then the
+//! three-cylinder fit.
 //!
 //! The paper starts its three-cylinder fit from the minimax directions (eq. 9). Here each
-//! cylinder is first fitted alone from that direction (`start_phalanx`), which gives the fit a
-//! start on the axis side of a partial arc, a point on each axis, the robust scale of each
-//! phalanx's residuals (the loss scale) and the points that belong to a neighbour; the joint
-//! fit's optimum does not depend on the start when it converges, but from the bare minimax
-//! directions the white-light fits converged to the mirror solution in front of the surface.
+//! cylinder is first fitted alone from that direction (`start_phalanx`), which gives the joint
+//! fit a point on each axis (on the axis side of a partial arc: a cylinder of the same radius
+//! also fits the arc from the other side), the robust scale of each phalanx's residuals (the
+//! loss scale) and the points that belong to a neighbour. The joint fit's optimum does not
+//! depend on the start when it converges; a start from the bare minimax directions was not
+//! tried.
 
 use serde::Serialize;
 
