@@ -69,7 +69,7 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
             .clouds
             .clone()
             .map(|c| c.iter().map(|p| p.to_array()).collect());
-        let split = split_labelled(clouds, &s.reconstruct).unwrap();
+        let split = split_labelled(&clouds, &s.reconstruct).unwrap();
         fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
     });
 }

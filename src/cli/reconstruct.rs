@@ -9,7 +9,7 @@ use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
 use serde_json::json;
 
 use digitus::instrument::{Instrument, PlyCloud, read_ply};
-use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, ReconstructError, View};
+use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View};
 use digitus::scenario::{FitMethod, Phalanx};
 
 use super::Failure;
@@ -161,9 +161,13 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
     };
     // Unreadable files become failed poses; the readable ones go through the pipeline together,
     // so that the first of them is the proximal reference.
-    let readable: Vec<PoseCloud> = inputs
-        .iter()
-        .filter_map(|(_, c)| c.as_ref().ok().cloned())
+    let mut readable: Vec<PoseCloud> = Vec::new();
+    let inputs: Vec<(String, Result<(), String>)> = inputs
+        .into_iter()
+        .map(|(name, cloud)| {
+            let status = cloud.map(|c| readable.push(c));
+            (name, status)
+        })
         .collect();
     let sweep = pipeline.sweep(&readable);
     let mut results = sweep.poses.into_iter();
@@ -183,7 +187,7 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
                     let pose = results.next().expect("one result per readable pose");
                     let angles = angle_iter.next().flatten();
                     match &pose.fit {
-                        Err(e) => Err(describe(e)),
+                        Err(e) => Err(e.to_string()),
                         Ok(_) => Ok((pose, angles)),
                     }
                 }
@@ -306,8 +310,4 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
         )));
     }
     Ok(())
-}
-
-fn describe(e: &ReconstructError) -> String {
-    e.to_string()
 }

@@ -39,20 +39,14 @@ impl<'a> Grid<'a> {
                 .flat_map(|x| (-1..=1).flat_map(move |y| (-1..=1).map(move |z| (x, y, z))))
                 .filter(|&o| o != (0, 0, 0)),
         ) {
-            {
-                {
-                    let Some(cell) = self.cells.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz]))
-                    else {
-                        continue;
-                    };
-                    for &j in cell {
-                        let q = self.points[j];
-                        let d2 =
-                            (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
-                        if j != i && d2 <= r2 && !visit(j) {
-                            return;
-                        }
-                    }
+            let Some(cell) = self.cells.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz])) else {
+                continue;
+            };
+            for &j in cell {
+                let q = self.points[j];
+                let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+                if j != i && d2 <= r2 && !visit(j) {
+                    return;
                 }
             }
         }

@@ -52,31 +52,31 @@ fn check_finite(points: &[[f64; 3]]) -> Result<(), ReconstructError> {
     }
 }
 
-fn purge(points: Vec<[f64; 3]>, settings: &Reconstruction) -> (Vec<[f64; 3]>, usize) {
+/// The points that survive the radius-outlier purge, and how many went.
+fn purge(points: &[[f64; 3]], settings: &Reconstruction) -> (Vec<[f64; 3]>, usize) {
     let keep = radius_inliers(
-        &points,
+        points,
         settings.purge_radius_mm,
         settings.purge_min_neighbours,
     );
-    let before = points.len();
     let kept: Vec<[f64; 3]> = points
-        .into_iter()
+        .iter()
         .zip(keep)
         .filter(|(_, k)| *k)
-        .map(|(p, _)| p)
+        .map(|(p, _)| *p)
         .collect();
-    let dropped = before - kept.len();
+    let dropped = points.len() - kept.len();
     (kept, dropped)
 }
 
 /// Laser clouds arrive one per phalanx: each is purged of isolated points.
 pub fn split_labelled(
-    clouds: [Vec<[f64; 3]>; 3],
+    clouds: &[Vec<[f64; 3]>; 3],
     settings: &Reconstruction,
 ) -> Result<PhalanxClouds, ReconstructError> {
     let mut out = PhalanxClouds::default();
-    for (j, c) in clouds.into_iter().enumerate() {
-        check_finite(&c).map_err(|e| e.in_phalanx(j))?;
+    for (j, c) in clouds.iter().enumerate() {
+        check_finite(c).map_err(|e| e.in_phalanx(j))?;
         let (kept, dropped) = purge(c, settings);
         out.clouds[j] = kept;
         out.purged += dropped;
@@ -122,7 +122,7 @@ pub fn split_by_colour(
         }
     }
     for (j, c) in split.into_iter().enumerate() {
-        let (kept, dropped) = purge(c, settings);
+        let (kept, dropped) = purge(&c, settings);
         // Empty, or only isolated stray points (mixed colours along another body's edge).
         if kept.is_empty() {
             return Err(ReconstructError::EmptyClass {

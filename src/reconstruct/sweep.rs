@@ -62,7 +62,7 @@ impl Pipeline<'_> {
     /// Purge and split one pose's cloud.
     pub fn split(&self, cloud: &PoseCloud) -> Result<PhalanxClouds, ReconstructError> {
         match cloud {
-            PoseCloud::Labelled(c) => split_labelled(c.clone(), self.settings),
+            PoseCloud::Labelled(c) => split_labelled(c, self.settings),
             PoseCloud::Coloured { points, colours } => {
                 split_by_colour(points, colours, self.paints, self.settings)
             }
