@@ -48,7 +48,11 @@ impl NormalProblem for Problem<'_> {
             .sum()
     }
 
-    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+    fn rows(&self) -> usize {
+        self.points.len()
+    }
+
+    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
         // Analytic: r = |w − (w·d)d| − R with w = p − c. With n the unit radial direction,
         // ∂r/∂c = −n (for moves perpendicular to d) and ∂r/∂d = −(w·d)·n.
         let (c, d) = self.axis(x);
@@ -59,7 +63,6 @@ impl NormalProblem for Problem<'_> {
             (self.e1 - d * d.dot(&self.e1)) / norm,
             (self.e2 - d * d.dot(&self.e2)) / norm,
         ];
-        let mut cost = 0.0;
         for p in self.points {
             let w = p - c;
             let along = w.dot(&d);
@@ -74,10 +77,8 @@ impl NormalProblem for Problem<'_> {
                 -n.dot(&self.e2),
             ];
             accumulate(jtj, jtr, &[0, 1, 2, 3], &row, r);
-            cost += r * r;
         }
         symmetrise(jtj);
-        cost
     }
 }
 

@@ -210,7 +210,7 @@ impl Problem<'_> {
             for p in self.clouds[j] {
                 let (e, _, _) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
-                cost += self.loss[j].apply(e).0.powi(2);
+                cost += self.loss[j].cost(e);
             }
         }
         if self.penalty > 0.0 {
@@ -251,11 +251,10 @@ impl Problem<'_> {
         (g, gp)
     }
 
-    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
         let a = self.param.axes(x);
         let n = self.param.len();
         let (g, gp) = self.axis_derivatives(x);
-        let mut cost = 0.0;
         let mut row = Vec::with_capacity(n);
         for j in 0..3 {
             // The parameters this phalanx's axis depends on (5 of 15 for the paper method).
@@ -279,14 +278,15 @@ impl Problem<'_> {
             for p in self.clouds[j] {
                 let (e, gh, gd) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
-                let (r, s) = self.loss[j].apply(e);
+                // IRLS: √w scales the row and the residual alike.
+                let s = self.loss[j].weight(e).sqrt();
+                let r = s * e;
                 let grad = [s * gh.x, s * gh.y, s * gh.z, s * gd.x, s * gd.y, s * gd.z];
                 row.fill(0.0);
                 for &(a, q, v) in &terms {
                     row[a] += grad[q] * v;
                 }
                 accumulate(jtj, jtr, &active, &row, r);
-                cost += r * r;
             }
         }
         if self.penalty > 0.0 {
@@ -295,11 +295,9 @@ impl Problem<'_> {
                 row.clear();
                 row.extend((0..n).map(|k| gp[(r, k)]));
                 accumulate(jtj, jtr, &all, &row, v);
-                cost += v * v;
             }
         }
         symmetrise(jtj);
-        cost
     }
 }
 
@@ -310,7 +308,11 @@ impl NormalProblem for Problem<'_> {
     fn cost(&self, x: &[f64]) -> f64 {
         self.cost_at(x)
     }
-    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+    fn rows(&self) -> usize {
+        self.clouds.iter().map(|c| c.len()).sum::<usize>()
+            + if self.penalty > 0.0 { PENALTIES } else { 0 }
+    }
+    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
         self.assemble(x, jtj, jtr)
     }
 }

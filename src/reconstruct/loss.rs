@@ -1,6 +1,9 @@
-//! Robust losses on the point residuals, applied inside the least-squares solver by the
-//! square-root transform: a residual r becomes sign(r)·√(2ρ(r)), whose square is the loss
-//! ρ(r), with derivative ψ(r)/r̃ (ψ = ρ′). The solver then minimises Σρ(r) directly.
+//! Robust losses on the point residuals. The solver minimises Σ 2ρ(r) by iteratively
+//! reweighted least squares inside Levenberg–Marquardt: each point enters the normal equations
+//! with the weight w(r) = ρ′(r)/r, which makes the gradient exact (Σ ψ(r)·∇r) and, for Huber
+//! and Cauchy, the model a majoriser of the loss. (The square-root transform of the residual
+//! was tried first: it needs a logarithm and a root per point per assembly and converged no
+//! faster.)
 
 use crate::scenario::LossKind;
 
@@ -12,34 +15,28 @@ pub(crate) struct RobustLoss {
 }
 
 impl RobustLoss {
-    /// The transformed residual and its derivative with respect to r.
-    pub(crate) fn apply(&self, r: f64) -> (f64, f64) {
+    /// 2ρ(r): a point's contribution to the cost (r² for squared loss).
+    #[inline]
+    pub(crate) fn cost(&self, r: f64) -> f64 {
         let c = self.scale;
         match self.kind {
-            LossKind::Squared => (r, 1.0),
-            LossKind::Huber => {
-                if r.abs() <= c {
-                    (r, 1.0)
-                } else {
-                    let t = (2.0 * c * r.abs() - c * c).sqrt();
-                    (t.copysign(r), c / t)
-                }
-            }
-            LossKind::Cauchy => {
-                let u = (r / c).powi(2);
-                if u < 1e-12 {
-                    return (r, 1.0);
-                }
-                let t = c * u.ln_1p().sqrt();
-                (t.copysign(r), (r.abs() / (1.0 + u)) / t)
-            }
+            LossKind::Squared => r * r,
+            LossKind::Huber if r.abs() <= c => r * r,
+            LossKind::Huber => 2.0 * c * r.abs() - c * c,
+            LossKind::Cauchy => c * c * (r / c).powi(2).ln_1p(),
         }
     }
 
-    /// ρ(r): the loss a residual contributes (half its transformed square).
-    #[cfg(test)]
-    fn rho(&self, r: f64) -> f64 {
-        0.5 * self.apply(r).0.powi(2)
+    /// ρ′(r)/r: the point's weight in the normal equations.
+    #[inline]
+    pub(crate) fn weight(&self, r: f64) -> f64 {
+        let c = self.scale;
+        match self.kind {
+            LossKind::Squared => 1.0,
+            LossKind::Huber if r.abs() <= c => 1.0,
+            LossKind::Huber => c / r.abs(),
+            LossKind::Cauchy => 1.0 / (1.0 + (r / c).powi(2)),
+        }
     }
 }
 
@@ -48,20 +45,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn transformed_squares_are_the_losses_and_derivatives_match() {
+    fn costs_are_the_losses_and_weights_their_slopes() {
         for kind in [LossKind::Squared, LossKind::Huber, LossKind::Cauchy] {
             let loss = RobustLoss { kind, scale: 0.3 };
-            for r in [-2.0, -0.31, -0.1, 1e-9, 0.05, 0.29, 0.7, 5.0] {
-                let expect = match kind {
+            for r in [-2.0, -0.31, -0.1, 1e-3, 0.05, 0.29, 0.7, 5.0] {
+                let rho = match kind {
                     LossKind::Squared => 0.5 * r * r,
                     LossKind::Huber if f64::abs(r) <= 0.3 => 0.5 * r * r,
                     LossKind::Huber => 0.3 * f64::abs(r) - 0.045,
                     LossKind::Cauchy => 0.045 * (1.0 + (r / 0.3) * (r / 0.3)).ln(),
                 };
-                assert!((loss.rho(r) - expect).abs() < 1e-12, "{kind:?} ρ({r})");
+                assert!((loss.cost(r) - 2.0 * rho).abs() < 1e-12, "{kind:?} ρ({r})");
+                // w = ρ′/r, with ρ′ = d(cost/2)/dr numerically.
                 let h = 1e-7;
-                let numeric = (loss.apply(r + h).0 - loss.apply(r - h).0) / (2.0 * h);
-                assert!((loss.apply(r).1 - numeric).abs() < 1e-5, "{kind:?} at {r}");
+                let slope = (loss.cost(r + h) - loss.cost(r - h)) / (4.0 * h);
+                assert!((loss.weight(r) * r - slope).abs() < 1e-6, "{kind:?} at {r}");
             }
         }
     }

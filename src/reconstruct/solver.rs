@@ -16,11 +16,15 @@ use nalgebra::{DMatrix, DVector};
 
 /// A least-squares problem that can form its own normal equations.
 pub(crate) trait NormalProblem {
+    /// Parameters.
     fn len(&self) -> usize;
-    /// Σ r² at x.
+    /// Residuals (points and penalties).
+    fn rows(&self) -> usize;
+    /// The cost at x: Σ r², or Σ 2ρ(r) under a robust loss.
     fn cost(&self, x: &[f64]) -> f64;
-    /// Fills JᵀJ and Jᵀr at x (both zeroed by the caller) and returns Σ r².
-    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64;
+    /// Adds JᵀWJ and JᵀWr at x to `jtj` and `jtr` (both zeroed by the caller); W holds the
+    /// loss weights (1 for plain least squares).
+    fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>);
 }
 
 /// How a minimisation ended.
@@ -50,18 +54,18 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
     let n = p.len();
     let mut jtj = DMatrix::zeros(n, n);
     let mut jtr = DVector::zeros(n);
-    let mut evaluations = 0;
     let mut lambda = -1.0;
     let mut nu = 2.0;
     let mut termination = "iteration limit";
     let mut converged = false;
-    let mut cost = f64::NAN;
+    let mut cost = p.cost(&x);
+    let mut evaluations = 1;
     let mut iterations = 0;
     'outer: while iterations < MAX_ITERATIONS {
         iterations += 1;
         jtj.fill(0.0);
         jtr.fill(0.0);
-        cost = p.normal_equations(&x, &mut jtj, &mut jtr);
+        p.normal_equations(&x, &mut jtj, &mut jtr);
         evaluations += 1;
         if !cost.is_finite() {
             termination = "non-finite residuals";
@@ -116,14 +120,27 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
                 lambda *= f64::max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
                 x = xn;
-                if actual <= FTOL * cost || small_step {
+                // The step moved the parameters by less than a tenth of their standard errors
+                // (its Mahalanobis length² δᵀJᵀJδ ≈ predicted, against σ̂² = cost/(m − n)):
+                // further iterations cannot change the result at any precision the data hold.
+                // (Only where the residuals outnumber the parameters enough to estimate σ̂.)
+                let m = p.rows();
+                let within_noise = m > 2 * n && predicted <= 0.01 * cost / (m - n) as f64;
+                if actual <= FTOL * cost || small_step || within_noise {
                     cost = new_cost;
-                    termination = if small_step { "step" } else { "cost" };
+                    termination = if small_step {
+                        "step"
+                    } else if within_noise {
+                        "step within 0.1 standard error"
+                    } else {
+                        "cost"
+                    };
                     converged = true;
                     // JᵀJ stays the one assembled a (negligible) step before: good enough for
                     // the conditioning figure, and one pass over the points cheaper.
                     break 'outer;
                 }
+                cost = new_cost;
                 break;
             }
             if small_step {
@@ -211,19 +228,16 @@ mod tests {
         fn cost(&self, x: &[f64]) -> f64 {
             (10.0 * (x[1] - x[0] * x[0])).powi(2) + (1.0 - x[0]).powi(2)
         }
-        fn normal_equations(
-            &self,
-            x: &[f64],
-            jtj: &mut DMatrix<f64>,
-            jtr: &mut DVector<f64>,
-        ) -> f64 {
+        fn rows(&self) -> usize {
+            2
+        }
+        fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
             let r = [10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]];
             let rows = [[-20.0 * x[0], 10.0], [-1.0, 0.0]];
             for (row, ri) in rows.iter().zip(r) {
                 accumulate(jtj, jtr, &[0, 1], row, ri);
             }
             symmetrise(jtj);
-            r[0] * r[0] + r[1] * r[1]
         }
     }
 
@@ -247,16 +261,13 @@ mod tests {
             fn cost(&self, x: &[f64]) -> f64 {
                 (x[0] + x[1] - 1.0).powi(2)
             }
-            fn normal_equations(
-                &self,
-                x: &[f64],
-                jtj: &mut DMatrix<f64>,
-                jtr: &mut DVector<f64>,
-            ) -> f64 {
+            fn rows(&self) -> usize {
+                1
+            }
+            fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
                 let r = x[0] + x[1] - 1.0;
                 accumulate(jtj, jtr, &[0, 1], &[1.0, 1.0], r);
                 symmetrise(jtj);
-                r * r
             }
         }
         let (x, report) = minimise(&Flat, vec![0.0, 0.0]);
