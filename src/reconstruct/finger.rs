@@ -190,6 +190,9 @@ struct Problem<'a> {
 
 const PENALTIES: usize = 7;
 
+/// The most parameters one phalanx's axis depends on (8 for the distal phalanx in the chain).
+const MAX_ACTIVE: usize = 8;
+
 impl Problem<'_> {
     fn penalties(&self, a: &Axes) -> [f64; PENALTIES] {
         let mut out = [0.0; PENALTIES];
@@ -255,7 +258,6 @@ impl Problem<'_> {
         let a = self.param.axes(x);
         let n = self.param.len();
         let (g, gp) = self.axis_derivatives(x);
-        let mut row = Vec::with_capacity(n);
         for j in 0..3 {
             // The parameters this phalanx's axis depends on (5 of 15 for the paper method).
             let active: Vec<usize> = (0..n)
@@ -274,26 +276,43 @@ impl Problem<'_> {
                     })
                 })
                 .collect();
-            row.resize(active.len(), 0.0);
+            // A phalanx's axis depends on at most 8 parameters (the distal one in the chain):
+            // its block of the normal equations is summed in fixed-size arrays and added to
+            // JᵀJ once, not point by point through the matrix's indexing.
+            let k = active.len();
+            assert!(k <= MAX_ACTIVE, "an axis depends on {k} parameters");
+            let mut block = [[0.0f64; MAX_ACTIVE]; MAX_ACTIVE];
+            let mut rhs = [0.0f64; MAX_ACTIVE];
             for p in self.clouds[j] {
                 let (e, gh, gd) =
                     tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
-                // IRLS: √w scales the row and the residual alike.
-                let s = self.loss[j].weight(e).sqrt();
-                let r = s * e;
-                let grad = [s * gh.x, s * gh.y, s * gh.z, s * gd.x, s * gd.y, s * gd.z];
-                row.fill(0.0);
-                for &(a, q, v) in &terms {
-                    row[a] += grad[q] * v;
+                // IRLS: the weight scales the row's outer product and its residual term.
+                let w = self.loss[j].weight(e);
+                let grad = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
+                let mut row = [0.0f64; MAX_ACTIVE];
+                for &(c, q, v) in &terms {
+                    row[c] += grad[q] * v;
                 }
-                accumulate(jtj, jtr, &active, &row, r);
+                for r in 0..k {
+                    let wr = w * row[r];
+                    rhs[r] += wr * e;
+                    for c in r..k {
+                        block[r][c] += wr * row[c];
+                    }
+                }
+            }
+            for r in 0..k {
+                jtr[active[r]] += rhs[r];
+                for c in r..k {
+                    let (a, b) = (active[r].min(active[c]), active[r].max(active[c]));
+                    jtj[(a, b)] += block[r][c];
+                }
             }
         }
         if self.penalty > 0.0 {
             let all: Vec<usize> = (0..n).collect();
             for (r, v) in self.penalties(&a).into_iter().enumerate() {
-                row.clear();
-                row.extend((0..n).map(|k| gp[(r, k)]));
+                let row: Vec<f64> = (0..n).map(|k| gp[(r, k)]).collect();
                 accumulate(jtj, jtr, &all, &row, v);
             }
         }

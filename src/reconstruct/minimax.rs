@@ -59,14 +59,17 @@ fn hull_candidates(pts: &[P2]) -> Vec<P2> {
         [0.0, -1.0],
         [1.0, -1.0],
     ];
-    let mut poly: Vec<P2> = DIRS
-        .iter()
-        .map(|d| {
-            *pts.iter()
-                .max_by(|a, b| (a[0] * d[0] + a[1] * d[1]).total_cmp(&(b[0] * d[0] + b[1] * d[1])))
-                .expect("at least one point")
-        })
-        .collect();
+    // The extremes along all eight directions in one pass over the points.
+    let mut best = [(f64::NEG_INFINITY, pts[0]); 8];
+    for &p in pts {
+        for (b, d) in best.iter_mut().zip(&DIRS) {
+            let s = p[0] * d[0] + p[1] * d[1];
+            if s > b.0 {
+                *b = (s, p);
+            }
+        }
+    }
+    let mut poly: Vec<P2> = best.iter().map(|b| b.1).collect();
     poly.dedup();
     while poly.len() > 1 && poly.first() == poly.last() {
         poly.pop();
