@@ -7,7 +7,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::error::ReconstructError;
-use super::solver::{NormalProblem, accumulate, minimise, symmetrise};
+use super::solver::{NormalProblem, minimise, symmetrise};
 
 /// A fitted cylinder: a point on its axis, its unit direction, the RMS of the residuals and the
 /// solver's iterations.
@@ -63,6 +63,10 @@ impl NormalProblem for Problem<'_> {
             (self.e1 - d * d.dot(&self.e1)) / norm,
             (self.e2 - d * d.dot(&self.e2)) / norm,
         ];
+        // Summed in a fixed 4 × 4 block and added once (matrix indexing per point cost a fifth
+        // of the white-light fits).
+        let mut block = [[0.0f64; 4]; 4];
+        let mut rhs = [0.0f64; 4];
         for p in self.points {
             let w = p - c;
             let along = w.dot(&d);
@@ -76,7 +80,18 @@ impl NormalProblem for Problem<'_> {
                 -n.dot(&self.e1),
                 -n.dot(&self.e2),
             ];
-            accumulate(jtj, jtr, &[0, 1, 2, 3], &row, r);
+            for a in 0..4 {
+                rhs[a] += row[a] * r;
+                for b in a..4 {
+                    block[a][b] += row[a] * row[b];
+                }
+            }
+        }
+        for a in 0..4 {
+            jtr[a] += rhs[a];
+            for b in a..4 {
+                jtj[(a, b)] += block[a][b];
+            }
         }
         symmetrise(jtj);
     }
