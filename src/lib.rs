@@ -10,3 +10,4 @@ pub mod physics;
 pub mod reconstruct;
 pub mod rng;
 pub mod scenario;
+pub mod score;
