@@ -1,10 +1,17 @@
-//! Scoring: errors against truth and the paper's statistics. So far: the logistic fit of eq. 10
-//! (Section 6, Table 1).
+//! Scoring: errors against truth and the paper's statistics — the sample standard deviation
+//! across sources (Fig. 11), error statistics, the logistic fit of eq. 10 (Table 1), the
+//! motion ranges (Fig. 15) and the fingertip (eqs. 11–12).
 //!
 //! Input: angles in degrees (measured and true) against motor rotation; never clouds.
 
 mod error;
+mod fingertip;
 mod logistic;
+mod ranges;
+mod stats;
 
 pub use error::ScoreError;
+pub use fingertip::{fingertip_at, fingertip_mm};
 pub use logistic::{LogisticFit, fit_logistic};
+pub use ranges::{MotionRange, motion_ranges};
+pub use stats::{ErrorStats, sample_std_dev};
