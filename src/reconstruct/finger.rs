@@ -148,6 +148,23 @@ pub(crate) fn plane_normal(dirs: &[V3]) -> V3 {
     eig.eigenvectors.column(k).into_owned().normalize()
 }
 
+/// The residual of [`tube_residual`] alone, for the cost passes (no gradients).
+#[inline]
+pub(crate) fn tube_distance(p: &V3, h: &V3, d: &V3, l: f64, radius: f64) -> f64 {
+    let w = p - h;
+    let t = w.dot(d);
+    let e = (w - d * t).norm().max(1e-12) - radius;
+    let overshoot = if t < 0.0 {
+        t
+    } else if t > l {
+        t - l
+    } else {
+        return e;
+    };
+    let q = (e * e + overshoot * overshoot).sqrt();
+    if e < 0.0 { -q } else { q }
+}
+
 /// Geometric residual of a point to the lateral surface of a tube (hinge `h`, unit direction
 /// `d`, length `l`, radius `radius`), with its gradient with respect to `h` and to `d` (taken
 /// as a free vector).
@@ -211,8 +228,7 @@ impl Problem<'_> {
         let mut cost = 0.0;
         for j in 0..3 {
             for p in self.clouds[j] {
-                let (e, _, _) =
-                    tube_residual(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
+                let e = tube_distance(p, &a.hinge[j], &a.dir[j], self.length[j], self.radius[j]);
                 cost += self.loss[j].cost(e);
             }
         }
@@ -449,6 +465,20 @@ mod tests {
                     gd[k]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn tube_distance_is_the_residual() {
+        let h = V3::new(1.0, -2.0, 0.5);
+        let d = V3::new(0.8, 0.5, -0.2).normalize();
+        for p in [
+            V3::new(5.0, 3.0, 2.0),
+            V3::new(-3.0, -4.0, 1.0),
+            V3::new(30.0, 12.0, 1.0),
+        ] {
+            let (e, _, _) = tube_residual(&p, &h, &d, 20.0, 4.0);
+            assert_eq!(tube_distance(&p, &h, &d, 20.0, 4.0), e);
         }
     }
 
