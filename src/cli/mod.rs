@@ -3,6 +3,7 @@
 
 mod calibrate;
 mod reconstruct;
+mod run;
 mod scan;
 mod truth;
 mod validate;
@@ -25,6 +26,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Acquire with every source (laser, white light, inclinometer), reconstruct, score against
+    /// truth; write report.json and poses.csv and print a summary.
+    Run {
+        scenario: PathBuf,
+        /// Output folder (default: out/<scenario name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the runs (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
     /// Simulate one sweep and print the true joint angles and inclinations per pose.
     Truth {
         scenario: PathBuf,
@@ -105,6 +117,11 @@ pub fn main() -> ExitCode {
         } => truth::run(&scenario, seed, json),
         Command::Validate { scenario } => validate::run(&scenario),
         Command::Reconstruct(args) => reconstruct::run(args),
+        Command::Run {
+            scenario,
+            out,
+            seed,
+        } => run::run(&scenario, out, seed),
         Command::Scan {
             scenario,
             instrument,

@@ -7,11 +7,18 @@
 mod error;
 mod fingertip;
 mod logistic;
+mod per_phalanx;
 mod ranges;
+mod run;
 mod stats;
 
 pub use error::ScoreError;
 pub use fingertip::{fingertip_at, fingertip_mm};
 pub use logistic::{LogisticFit, fit_logistic};
+pub use per_phalanx::PerPhalanx;
 pub use ranges::{MotionRange, motion_ranges};
+pub use run::{
+    FingertipPose, LogisticReport, PoseReport, RANGE_THRESHOLD, RangesReport, RunReport, SOURCES,
+    SourcePose, Sources, Summary, score_run,
+};
 pub use stats::{ErrorStats, sample_std_dev};

@@ -1,0 +1,111 @@
+//! `digitus run`: the paper's Sections 4–6 scored against truth; writes `report.json` and
+//! `poses.csv` into the output folder (atomically) and prints a summary table.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+
+use digitus::score::{PerPhalanx, RunReport, SOURCES, SourcePose, score_run};
+
+use super::{Failure, write_atomic};
+
+fn source<'a>(p: &'a digitus::score::PoseReport, i: usize) -> &'a SourcePose {
+    match i {
+        0 => &p.sources.laser,
+        1 => &p.sources.white_light,
+        _ => &p.sources.inclinometer,
+    }
+}
+
+fn csv_bytes(r: &RunReport) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "motor_deg",
+        "source",
+        "phalanx",
+        "truth_deg",
+        "measured_deg",
+        "error_deg",
+        "std_dev_deg",
+        "failure",
+    ])?;
+    let opt = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
+    for p in &r.poses {
+        for (i, name) in SOURCES.iter().enumerate() {
+            let s = source(p, i);
+            for (j, phalanx) in ["proximal", "medial", "distal"].iter().enumerate() {
+                w.write_record([
+                    format!("{}", p.motor_deg),
+                    name.to_string(),
+                    phalanx.to_string(),
+                    format!("{}", s.truth_deg.to_array()[j]),
+                    opt(s.measured_deg.map(|m| m.to_array()[j])),
+                    opt(s.error_deg.map(|m| m.to_array()[j])),
+                    opt(p.std_dev_deg.to_array()[j]),
+                    s.failure.clone().unwrap_or_default(),
+                ])?;
+            }
+        }
+    }
+    Ok(w.into_inner().context("CSV buffer")?)
+}
+
+fn cells(v: &PerPhalanx<Option<f64>>) -> Vec<String> {
+    v.to_array()
+        .iter()
+        .map(|x| x.map(|x| format!("{x:.3}")).unwrap_or_else(|| "–".into()))
+        .collect()
+}
+
+pub(crate) fn run(path: &Path, out: Option<PathBuf>, seed: Option<u64>) -> Result<(), Failure> {
+    let s = digitus::scenario::load_file(path)?;
+    let seed = seed.unwrap_or(s.seed);
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    let report = score_run(&s, seed).map_err(|e| Failure::Other(e.into()))?;
+    let json = serde_json::to_vec_pretty(&report)
+        .context("report JSON")
+        .map_err(Failure::Other)?;
+    write_atomic(&dir.join("report.json"), &json).map_err(Failure::Other)?;
+    let csv = csv_bytes(&report).map_err(Failure::Other)?;
+    write_atomic(&dir.join("poses.csv"), &csv).map_err(Failure::Other)?;
+
+    let mut t = Table::new();
+    t.load_preset(UTF8_FULL_CONDENSED)
+        .set_header(vec!["", "proximal °", "medial °", "distal °"]);
+    let sm = &report.summary;
+    let mut row = |label: &str, v: &PerPhalanx<Option<f64>>| {
+        let mut r = vec![label.to_string()];
+        r.extend(cells(v));
+        t.add_row(r);
+    };
+    row("std dev mean (Fig. 11)", &sm.std_dev_mean_deg);
+    row("std dev peak (Fig. 11)", &sm.std_dev_peak_deg);
+    row(
+        "repeatability (truth spread)",
+        &sm.repeatability_std_dev_mean_deg,
+    );
+    row("RMS error laser", &sm.rms_error_deg.laser);
+    row("RMS error white light", &sm.rms_error_deg.white_light);
+    row("RMS error inclinometer", &sm.rms_error_deg.inclinometer);
+    let r2 = |l: &digitus::score::LogisticReport, i: usize| {
+        let laws = match i {
+            0 => &l.laser,
+            1 => &l.white_light,
+            _ => &l.inclinometer,
+        };
+        PerPhalanx::from_array(laws.to_array().map(|f| f.map(|f| f.r_squared)))
+    };
+    for (i, name) in SOURCES.iter().enumerate() {
+        row(&format!("logistic R² {name}"), &r2(&report.logistic, i));
+    }
+    println!(
+        "{} — seed {seed}, {} poses, {} failed; wrote {} and {}\n{t}",
+        report.scenario,
+        report.poses.len(),
+        sm.failed_poses,
+        dir.join("report.json").display(),
+        dir.join("poses.csv").display()
+    );
+    Ok(())
+}

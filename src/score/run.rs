@@ -1,0 +1,438 @@
+//! One `digitus run`: an acquisition run per source (laser, white light, the inclinometer's
+//! three mountings), each its own physical sweep; every pose reconstructed; scored against the
+//! truth of the source's own run.
+//!
+//! Definitions, the same for every source and for truth:
+//! - medial and distal: relative rotations (laser, white light: between the fitted axes;
+//!   inclinometer: the difference of two phalanges' inclinations, each from its own mounting's
+//!   sweep);
+//! - proximal: the rotation since the sweep's reference pose (the first the source measured).
+//!   The truth of a source's pose is its own run's truth, proximal relative to the same pose;
+//!   for the inclinometer each phalanx's truth comes from the sweep its mounting rode.
+//! - "truth" in the logistic and fingertip sections is the nominal finger (no run-to-run
+//!   variation, `RunConditions::nominal`): the finger as designed, the analogue of Table 1.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::error::ScoreError;
+use super::fingertip::{fingertip_at, fingertip_mm};
+use super::logistic::{LogisticFit, fit_logistic};
+use super::per_phalanx::PerPhalanx;
+use super::ranges::{MotionRange, motion_ranges};
+use super::stats::{ErrorStats, sample_std_dev};
+use crate::instrument::{acquire_laser, acquire_white_light, read_inclinometer};
+use crate::paper::{Logistic, TABLE1};
+use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
+use crate::reconstruct::{NominalFinger, Pipeline, PoseCloud, View};
+use crate::scenario::{Phalanx, Scenario};
+
+/// The sources, in report order.
+pub const SOURCES: [&str; 3] = ["laser", "white_light", "inclinometer"];
+
+/// The rotating threshold of the motion ranges, degrees per degree (see `ranges.rs`).
+pub const RANGE_THRESHOLD: f64 = 0.05;
+
+/// One source at one pose.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SourcePose {
+    pub truth_deg: PerPhalanx<f64>,
+    pub measured_deg: Option<PerPhalanx<f64>>,
+    pub error_deg: Option<PerPhalanx<f64>>,
+    /// Why the pose was not measured, if it was not.
+    pub failure: Option<String>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Sources<T> {
+    pub laser: T,
+    pub white_light: T,
+    pub inclinometer: T,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PoseReport {
+    pub motor_deg: f64,
+    pub sources: Sources<SourcePose>,
+    /// Fig. 11: sample standard deviation (n − 1) of the sources' measured angles; None where
+    /// fewer than two sources measured.
+    pub std_dev_deg: PerPhalanx<Option<f64>>,
+    /// Run-to-run repeatability: sample standard deviation of the three runs' true angles.
+    pub truth_std_dev_deg: PerPhalanx<Option<f64>>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub std_dev_mean_deg: PerPhalanx<Option<f64>>,
+    pub std_dev_peak_deg: PerPhalanx<Option<f64>>,
+    pub rms_error_deg: Sources<PerPhalanx<Option<f64>>>,
+    pub error_deg: Sources<PerPhalanx<Option<ErrorStats>>>,
+    /// Mean over the poses of the runs' truth spread: what repeatability alone contributes to
+    /// Fig. 11.
+    pub repeatability_std_dev_mean_deg: PerPhalanx<Option<f64>>,
+    pub failed_poses: usize,
+}
+
+/// Fitted logistic laws, per phalanx (None where the fit failed or too few poses measured).
+pub type Laws = PerPhalanx<Option<LogisticFit>>;
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LogisticReport {
+    pub truth: Laws,
+    pub laser: Laws,
+    pub white_light: Laws,
+    pub inclinometer: Laws,
+    /// Table 1, for comparison.
+    pub paper: PerPhalanx<Logistic>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RangesReport {
+    pub threshold_deg_per_deg: f64,
+    pub truth: Option<Vec<MotionRange>>,
+    pub laser: Option<Vec<MotionRange>>,
+    pub white_light: Option<Vec<MotionRange>>,
+    pub inclinometer: Option<Vec<MotionRange>>,
+    /// Table 1's curves through the same rule, and the paper's five ranges as stated.
+    pub table1: Vec<MotionRange>,
+    pub paper: Vec<MotionRange>,
+}
+
+/// Eq. 11 at one pose (from the measured angles) and eq. 12 (from the fitted laws), mm.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FingertipPose {
+    pub motor_deg: f64,
+    pub truth_mm: Option<[f64; 2]>,
+    pub laser_mm: Option<[f64; 2]>,
+    pub white_light_mm: Option<[f64; 2]>,
+    pub inclinometer_mm: Option<[f64; 2]>,
+    pub truth_law_mm: Option<[f64; 2]>,
+    pub table1_law_mm: [f64; 2],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunReport {
+    pub scenario: String,
+    pub seed: u64,
+    pub method: crate::scenario::FitMethod,
+    pub poses: Vec<PoseReport>,
+    pub summary: Summary,
+    pub logistic: LogisticReport,
+    pub ranges: RangesReport,
+    pub fingertip: Vec<FingertipPose>,
+}
+
+/// A source's measured angles per pose (None where the pose failed, with the reason) and its
+/// run's truth, both already in the shared definition.
+struct Measured {
+    angles: Vec<Result<[f64; 3], String>>,
+    truth: Vec<[f64; 3]>,
+}
+
+fn deg(v: [f64; 3]) -> [f64; 3] {
+    v.map(f64::to_degrees)
+}
+
+/// Truth joints in degrees, proximal relative to pose `reference`.
+fn relative_truth(t: &TruthSweep, reference: usize) -> Vec<[f64; 3]> {
+    let p0 = t.poses[reference].joints[0];
+    t.poses
+        .iter()
+        .map(|p| deg([p.joints[0] - p0, p.joints[1], p.joints[2]]))
+        .collect()
+}
+
+fn scanner(
+    truth: &TruthSweep,
+    clouds: Vec<PoseCloud>,
+    pipeline: &Pipeline<'_>,
+) -> Result<Measured, ScoreError> {
+    let sweep = pipeline.sweep(&clouds);
+    let reference = sweep.angles.as_ref().map(|a| a.reference_pose).unwrap_or(0);
+    let angles = sweep
+        .poses
+        .iter()
+        .enumerate()
+        .map(|(k, p)| match &p.fit {
+            Err(e) => Err(e.to_string()),
+            Ok(_) => sweep
+                .angles
+                .as_ref()
+                .and_then(|a| a.joint_deg[k])
+                .ok_or_else(|| "no angles".to_string()),
+        })
+        .collect();
+    Ok(Measured {
+        angles,
+        truth: relative_truth(truth, reference),
+    })
+}
+
+fn acquisition(e: impl std::fmt::Display) -> ScoreError {
+    ScoreError::Acquisition(e.to_string())
+}
+
+fn laws_of(theta: &[f64], rows: &[Option<[f64; 3]>]) -> Laws {
+    let fit = |j: usize| {
+        let (t, y): (Vec<f64>, Vec<f64>) = theta
+            .iter()
+            .zip(rows)
+            .filter_map(|(t, r)| r.map(|r| (*t, r[j])))
+            .unzip();
+        fit_logistic(&t, &y).ok()
+    };
+    PerPhalanx::from_array([fit(0), fit(1), fit(2)])
+}
+
+fn ranges_of(laws: &Laws) -> Option<Vec<MotionRange>> {
+    let l = [laws.proximal?, laws.medial?, laws.distal?].map(|f| f.coefficients);
+    Some(motion_ranges(&l, RANGE_THRESHOLD, 0.0, 180.0, 0.5))
+}
+
+fn mean_and_peak(values: impl Iterator<Item = Option<f64>>) -> (Option<f64>, Option<f64>) {
+    let v: Vec<f64> = values.flatten().collect();
+    if v.is_empty() {
+        return (None, None);
+    }
+    (
+        Some(v.iter().sum::<f64>() / v.len() as f64),
+        Some(v.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+    )
+}
+
+/// Runs every source's acquisition, reconstructs and scores.
+pub fn score_run(s: &Scenario, seed: u64) -> Result<RunReport, ScoreError> {
+    let finger = NominalFinger::from_scenario(s);
+    let motor = s.sweep.motor_angles_deg();
+    let paints = s.instruments.white_light.colours;
+
+    // The acquisitions are independent runs, each on its own streams: run them side by side.
+    let (laser, (white, (inclino, nominal))) = rayon::join(
+        || acquire_laser(s, seed, None),
+        || {
+            rayon::join(
+                || acquire_white_light(s, seed, None),
+                || {
+                    rayon::join(
+                        || {
+                            Phalanx::ALL
+                                .par_iter()
+                                .map(|&p| read_inclinometer(s, seed, p))
+                                .collect::<Result<Vec<_>, _>>()
+                        },
+                        || simulate_sweep(s, &RunConditions::nominal(motor.len())),
+                    )
+                },
+            )
+        },
+    );
+    let (laser, white, inclino, nominal) = (
+        laser.map_err(acquisition)?,
+        white.map_err(acquisition)?,
+        inclino.map_err(acquisition)?,
+        nominal.map_err(acquisition)?,
+    );
+
+    let laser_pipeline = Pipeline {
+        finger,
+        settings: &s.reconstruct,
+        view: View::Complete,
+        paints: &paints,
+    };
+    let wl_pipeline = Pipeline {
+        view: View::Partial,
+        ..laser_pipeline.clone()
+    };
+    let laser_clouds: Vec<PoseCloud> = laser
+        .scans
+        .iter()
+        .map(|sc| {
+            PoseCloud::Labelled(
+                sc.clouds
+                    .clone()
+                    .map(|c| c.iter().map(|p| p.to_array()).collect()),
+            )
+        })
+        .collect();
+    let wl_clouds: Vec<PoseCloud> = white
+        .scans
+        .iter()
+        .map(|sc| PoseCloud::Coloured {
+            points: sc.points.iter().map(|p| p.to_array()).collect(),
+            colours: sc.colours.clone(),
+        })
+        .collect();
+    let measured_laser = scanner(&laser.truth, laser_clouds, &laser_pipeline)?;
+    let measured_wl = scanner(&white.truth, wl_clouds, &wl_pipeline)?;
+
+    // The inclinometer: phalanx j's inclination from mounting j's sweep.
+    let n = motor.len();
+    let reading = |j: usize, k: usize| inclino[j].readings_deg[k];
+    let reference = (0..n).find(|&k| reading(0, k).is_some());
+    let mut incl_angles = Vec::with_capacity(n);
+    let mut incl_truth = Vec::with_capacity(n);
+    for k in 0..n {
+        let measured = match (reference, reading(0, k), reading(1, k), reading(2, k)) {
+            (Some(r), Some(p), Some(m), Some(d)) => {
+                Ok([p - reading(0, r).unwrap_or(p), m - p, d - m])
+            }
+            _ => Err("gravity has no component in the flexion plane: no inclination".to_string()),
+        };
+        incl_angles.push(measured);
+        // Truth: each phalanx's joint angle on the sweep its mounting rode.
+        let r = reference.unwrap_or(0);
+        let t = [
+            inclino[0].sweep.poses[k].joints[0] - inclino[0].sweep.poses[r].joints[0],
+            inclino[1].sweep.poses[k].joints[1],
+            inclino[2].sweep.poses[k].joints[2],
+        ];
+        incl_truth.push(deg(t));
+    }
+    let measured_incl = Measured {
+        angles: incl_angles,
+        truth: incl_truth,
+    };
+    let all = [&measured_laser, &measured_wl, &measured_incl];
+
+    let source_pose = |m: &Measured, k: usize| {
+        let t = m.truth[k];
+        match &m.angles[k] {
+            Ok(a) => SourcePose {
+                truth_deg: PerPhalanx::from_array(t),
+                measured_deg: Some(PerPhalanx::from_array(*a)),
+                error_deg: Some(PerPhalanx::from_array([0, 1, 2].map(|j| a[j] - t[j]))),
+                failure: None,
+            },
+            Err(e) => SourcePose {
+                truth_deg: PerPhalanx::from_array(t),
+                measured_deg: None,
+                error_deg: None,
+                failure: Some(e.clone()),
+            },
+        }
+    };
+    let poses: Vec<PoseReport> = (0..n)
+        .map(|k| {
+            let spread = |j: usize, truth: bool| {
+                let v: Vec<f64> = all
+                    .iter()
+                    .filter_map(|m| {
+                        if truth {
+                            Some(m.truth[k][j])
+                        } else {
+                            m.angles[k].as_ref().ok().map(|a| a[j])
+                        }
+                    })
+                    .collect();
+                sample_std_dev(&v)
+            };
+            PoseReport {
+                motor_deg: motor[k],
+                sources: Sources {
+                    laser: source_pose(&measured_laser, k),
+                    white_light: source_pose(&measured_wl, k),
+                    inclinometer: source_pose(&measured_incl, k),
+                },
+                std_dev_deg: PerPhalanx::from_array([0, 1, 2].map(|j| spread(j, false))),
+                truth_std_dev_deg: PerPhalanx::from_array([0, 1, 2].map(|j| spread(j, true))),
+            }
+        })
+        .collect();
+
+    let per_source = |f: &dyn Fn(&Measured, usize) -> Option<ErrorStats>| Sources {
+        laser: PerPhalanx::from_array([0, 1, 2].map(|j| f(&measured_laser, j))),
+        white_light: PerPhalanx::from_array([0, 1, 2].map(|j| f(&measured_wl, j))),
+        inclinometer: PerPhalanx::from_array([0, 1, 2].map(|j| f(&measured_incl, j))),
+    };
+    let stats = |m: &Measured, j: usize| {
+        ErrorStats::of(
+            m.angles
+                .iter()
+                .zip(&m.truth)
+                .filter_map(|(a, t)| a.as_ref().ok().map(|a| (a[j], t[j]))),
+        )
+    };
+    let error_deg = per_source(&stats);
+    let rms = |s: &PerPhalanx<Option<ErrorStats>>| {
+        PerPhalanx::from_array(s.to_array().map(|e| e.map(|e| e.rms)))
+    };
+    let sd = |j: usize| mean_and_peak(poses.iter().map(|p| p.std_dev_deg.to_array()[j]));
+    let rep = |j: usize| mean_and_peak(poses.iter().map(|p| p.truth_std_dev_deg.to_array()[j])).0;
+    let summary = Summary {
+        std_dev_mean_deg: PerPhalanx::from_array([0, 1, 2].map(|j| sd(j).0)),
+        std_dev_peak_deg: PerPhalanx::from_array([0, 1, 2].map(|j| sd(j).1)),
+        rms_error_deg: Sources {
+            laser: rms(&error_deg.laser),
+            white_light: rms(&error_deg.white_light),
+            inclinometer: rms(&error_deg.inclinometer),
+        },
+        repeatability_std_dev_mean_deg: PerPhalanx::from_array([0, 1, 2].map(rep)),
+        failed_poses: all
+            .iter()
+            .map(|m| m.angles.iter().filter(|a| a.is_err()).count())
+            .sum(),
+        error_deg,
+    };
+
+    let rows = |m: &Measured| -> Vec<Option<[f64; 3]>> {
+        m.angles.iter().map(|a| a.as_ref().ok().copied()).collect()
+    };
+    let nominal_truth: Vec<Option<[f64; 3]>> =
+        relative_truth(&nominal, 0).into_iter().map(Some).collect();
+    let logistic = LogisticReport {
+        truth: laws_of(&motor, &nominal_truth),
+        laser: laws_of(&motor, &rows(&measured_laser)),
+        white_light: laws_of(&motor, &rows(&measured_wl)),
+        inclinometer: laws_of(&motor, &rows(&measured_incl)),
+        paper: PerPhalanx::from_array(TABLE1),
+    };
+    let ranges = RangesReport {
+        threshold_deg_per_deg: RANGE_THRESHOLD,
+        truth: ranges_of(&logistic.truth),
+        laser: ranges_of(&logistic.laser),
+        white_light: ranges_of(&logistic.white_light),
+        inclinometer: ranges_of(&logistic.inclinometer),
+        table1: motion_ranges(&TABLE1, RANGE_THRESHOLD, 0.0, 180.0, 0.5),
+        paper: crate::paper::MOTION_RANGES
+            .iter()
+            .map(|&(a, b, rotating)| MotionRange {
+                start_deg: a,
+                end_deg: b,
+                rotating,
+            })
+            .collect(),
+    };
+    let law = |l: &Laws| -> Option<[Logistic; 3]> {
+        Some([l.proximal?, l.medial?, l.distal?].map(|f| f.coefficients))
+    };
+    let truth_law = law(&logistic.truth);
+    let fingertip = (0..n)
+        .map(|k| {
+            let tip = |m: &Measured| {
+                m.angles[k]
+                    .as_ref()
+                    .ok()
+                    .map(|a| fingertip_mm(finger.length_mm, *a))
+            };
+            FingertipPose {
+                motor_deg: motor[k],
+                truth_mm: nominal_truth[k].map(|a| fingertip_mm(finger.length_mm, a)),
+                laser_mm: tip(&measured_laser),
+                white_light_mm: tip(&measured_wl),
+                inclinometer_mm: tip(&measured_incl),
+                truth_law_mm: truth_law.map(|l| fingertip_at(finger.length_mm, &l, motor[k])),
+                table1_law_mm: fingertip_at(finger.length_mm, &TABLE1, motor[k]),
+            }
+        })
+        .collect();
+    Ok(RunReport {
+        scenario: s.name.clone(),
+        seed,
+        method: s.reconstruct.method,
+        poses,
+        summary,
+        logistic,
+        ranges,
+        fingertip,
+    })
+}
