@@ -10,7 +10,7 @@ use digitus::score::{PerPhalanx, RunReport, SOURCES, SourcePose, score_run};
 
 use super::{Failure, write_atomic};
 
-fn source<'a>(p: &'a digitus::score::PoseReport, i: usize) -> &'a SourcePose {
+fn source(p: &digitus::score::PoseReport, i: usize) -> &SourcePose {
     match i {
         0 => &p.sources.laser,
         1 => &p.sources.white_light,
@@ -48,7 +48,7 @@ fn csv_bytes(r: &RunReport) -> anyhow::Result<Vec<u8>> {
             }
         }
     }
-    Ok(w.into_inner().context("CSV buffer")?)
+    w.into_inner().context("CSV buffer")
 }
 
 fn cells(v: &PerPhalanx<Option<f64>>) -> Vec<String> {
