@@ -53,15 +53,10 @@ fn bench(c: &mut Criterion) {
     let wl = scan_white_light(&coarse, &scene, &white_light_rig(&s, 1).unwrap(), &mut r).unwrap();
     let wl_points = wl.points.len() as u64;
     let wl_cloud = PoseCloud::Coloured {
-        points: wl.points.iter().map(|p| p.to_array()).collect(),
+        points: wl.points_mm(),
         colours: wl.colours.clone(),
     };
-    let laser_cloud = PoseCloud::Labelled(
-        laser
-            .clouds
-            .clone()
-            .map(|c| c.iter().map(|p| p.to_array()).collect()),
-    );
+    let laser_cloud = PoseCloud::Labelled(laser.clouds_mm());
     let finger = NominalFinger::from_scenario(&s);
     let radius = finger.radius_mm[0];
 

@@ -11,14 +11,7 @@ use digitus::scenario::Phalanx;
 fn laser_clouds() -> Vec<[Vec<[f64; 3]>; 3]> {
     let s = common::paper();
     let run = acquire_laser(&s, 1, Some(&[0, 3, 6, 9, 10])).unwrap();
-    run.scans
-        .iter()
-        .map(|scan| {
-            scan.clouds
-                .clone()
-                .map(|c| c.iter().map(|p| p.to_array()).collect())
-        })
-        .collect()
+    run.scans.iter().map(|scan| scan.clouds_mm()).collect()
 }
 
 fn phalanx_error(e: &ReconstructError) -> (Phalanx, &ReconstructError) {
@@ -128,7 +121,7 @@ fn an_empty_colour_class_fails_its_white_light_pose_alone() {
         .scans
         .iter()
         .map(|scan| PoseCloud::Coloured {
-            points: scan.points.iter().map(|p| p.to_array()).collect(),
+            points: scan.points_mm(),
             colours: scan.colours.clone(),
         })
         .collect();

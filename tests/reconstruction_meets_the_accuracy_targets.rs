@@ -65,10 +65,7 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_laser(&s, 1, None).unwrap();
     check("laser", &run.scans, &run.truth, 0.1, |scan, s| {
-        let clouds = scan
-            .clouds
-            .clone()
-            .map(|c| c.iter().map(|p| p.to_array()).collect());
+        let clouds = scan.clouds_mm();
         let split = split_labelled(&clouds, &s.reconstruct).unwrap();
         fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
     });
@@ -80,7 +77,7 @@ fn white_light_angles_within_half_a_degree_rms() {
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_white_light(&s, 1, None).unwrap();
     check("white light", &run.scans, &run.truth, 0.5, |scan, s| {
-        let pts: Vec<[f64; 3]> = scan.points.iter().map(|p| p.to_array()).collect();
+        let pts: Vec<[f64; 3]> = scan.points_mm();
         let split = split_by_colour(
             &pts,
             &scan.colours,

@@ -75,13 +75,7 @@ fn reconstruction_is_identical_on_one_and_two_threads() {
     let clouds: Vec<PoseCloud> = run
         .scans
         .iter()
-        .map(|sc| {
-            PoseCloud::Labelled(
-                sc.clouds
-                    .clone()
-                    .map(|c| c.iter().map(|p| p.to_array()).collect()),
-            )
-        })
+        .map(|sc| PoseCloud::Labelled(sc.clouds_mm()))
         .collect();
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),

@@ -72,7 +72,7 @@ pub(crate) fn run(
                 acquire_white_light(&s, seed, Some(&[k])).map_err(|e| Failure::Input(e.into()))?;
             let scan = &run.scans[0];
             let cloud = PlyCloud {
-                points: scan.points.iter().map(|p| p.to_array()).collect(),
+                points: scan.points_mm(),
                 labels: None,
                 colours: Some(scan.colours.clone()),
                 comments: comment("white-light rig frame, z along the observation direction"),

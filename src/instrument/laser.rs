@@ -33,6 +33,15 @@ pub struct LaserScan {
     pub rays: usize,
 }
 
+impl LaserScan {
+    /// The three clouds as plain mm coordinates, as a file would hold them (no truth).
+    pub fn clouds_mm(&self) -> [Vec<[f64; 3]>; 3] {
+        self.clouds
+            .each_ref()
+            .map(|c| c.iter().map(|p| p.to_array()).collect())
+    }
+}
+
 /// Checks the arm's settings before any ray is cast.
 pub fn check_laser(cfg: &LaserArm, scene: &Scene) -> Result<(), InstrumentError> {
     let bad = |m: String| {

@@ -74,6 +74,13 @@ pub struct ColourScan {
     pub rays: usize,
 }
 
+impl ColourScan {
+    /// The points as plain mm coordinates (no truth).
+    pub fn points_mm(&self) -> Vec<[f64; 3]> {
+        self.points.iter().map(|p| p.to_array()).collect()
+    }
+}
+
 /// The paint of a body.
 fn paint(cfg: &WhiteLight, b: Body) -> [f64; 3] {
     cfg.colours[b.index()].map(f64::from)

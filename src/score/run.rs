@@ -246,19 +246,13 @@ pub fn score_run(s: &Scenario, seed: u64) -> Result<RunReport, ScoreError> {
     let laser_clouds: Vec<PoseCloud> = laser
         .scans
         .iter()
-        .map(|sc| {
-            PoseCloud::Labelled(
-                sc.clouds
-                    .clone()
-                    .map(|c| c.iter().map(|p| p.to_array()).collect()),
-            )
-        })
+        .map(|sc| PoseCloud::Labelled(sc.clouds_mm()))
         .collect();
     let wl_clouds: Vec<PoseCloud> = white
         .scans
         .iter()
         .map(|sc| PoseCloud::Coloured {
-            points: sc.points.iter().map(|p| p.to_array()).collect(),
+            points: sc.points_mm(),
             colours: sc.colours.clone(),
         })
         .collect();
