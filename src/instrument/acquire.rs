@@ -125,3 +125,43 @@ pub fn acquire_white_light(
     })?;
     Ok(WhiteLightRun { truth, rig, scans })
 }
+
+/// One laser pose as plain clouds, mm: proximal, medial, distal.
+pub type LabelledClouds = [Vec<[f64; 3]>; 3];
+/// One white-light pose as plain points (mm) and their colours.
+pub type ColouredCloud = (Vec<[f64; 3]>, Vec<[u8; 3]>);
+
+/// The laser run as plain clouds (mm, arm frame), without the per-point truth: each pose's
+/// scan is reduced as soon as it is made, so a whole sweep holds a quarter of the memory.
+pub fn acquire_laser_clouds(
+    s: &Scenario,
+    seed: u64,
+) -> Result<(TruthSweep, InstrumentFrame, Vec<LabelledClouds>), InstrumentError> {
+    let frame = laser_frame(s, seed);
+    let cfg = &s.instruments.laser;
+    let (truth, clouds) = acquire(s, seed, "laser", None, |scene, r| {
+        scan_laser(cfg, scene, &frame, r).map(|scan| scan.clouds_mm())
+    })?;
+    Ok((truth, frame, clouds))
+}
+
+/// The white-light run as plain coloured clouds (mm, rig frame), without the per-point truth.
+#[allow(clippy::type_complexity)]
+pub fn acquire_white_light_clouds(
+    s: &Scenario,
+    seed: u64,
+) -> Result<
+    (
+        TruthSweep,
+        WhiteLightRig,
+        Vec<(Vec<[f64; 3]>, Vec<[u8; 3]>)>,
+    ),
+    InstrumentError,
+> {
+    let rig = white_light_rig(s, seed)?;
+    let cfg = &s.instruments.white_light;
+    let (truth, clouds) = acquire(s, seed, "white_light", None, |scene, r| {
+        scan_white_light(cfg, scene, &rig, r).map(|scan| (scan.points_mm(), scan.colours))
+    })?;
+    Ok((truth, rig, clouds))
+}

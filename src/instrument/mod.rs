@@ -16,7 +16,8 @@ mod scene;
 mod white_light;
 
 pub use acquire::{
-    LaserRun, WhiteLightRun, acquire_laser, acquire_white_light, laser_frame, white_light_rig,
+    ColouredCloud, LabelledClouds, LaserRun, WhiteLightRun, acquire_laser, acquire_laser_clouds,
+    acquire_white_light, acquire_white_light_clouds, laser_frame, white_light_rig,
 };
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;

@@ -21,7 +21,7 @@ use super::logistic::{LogisticFit, fit_logistic};
 use super::per_phalanx::PerPhalanx;
 use super::ranges::{MotionRange, motion_ranges};
 use super::stats::{ErrorStats, sample_std_dev};
-use crate::instrument::{acquire_laser, acquire_white_light, read_inclinometer};
+use crate::instrument::{acquire_laser_clouds, acquire_white_light_clouds, read_inclinometer};
 use crate::paper::{Logistic, TABLE1};
 use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
 use crate::reconstruct::{NominalFinger, Pipeline, PoseCloud, View};
@@ -208,10 +208,10 @@ pub fn score_run(s: &Scenario, seed: u64) -> Result<RunReport, ScoreError> {
 
     // The acquisitions are independent runs, each on its own streams: run them side by side.
     let (laser, (white, (inclino, nominal))) = rayon::join(
-        || acquire_laser(s, seed, None),
+        || acquire_laser_clouds(s, seed),
         || {
             rayon::join(
-                || acquire_white_light(s, seed, None),
+                || acquire_white_light_clouds(s, seed),
                 || {
                     rayon::join(
                         || {
@@ -243,21 +243,15 @@ pub fn score_run(s: &Scenario, seed: u64) -> Result<RunReport, ScoreError> {
         view: View::Partial,
         ..laser_pipeline.clone()
     };
-    let laser_clouds: Vec<PoseCloud> = laser
-        .scans
-        .iter()
-        .map(|sc| PoseCloud::Labelled(sc.clouds_mm()))
+    let (laser_truth, _, laser_clouds) = laser;
+    let (wl_truth, _, wl_clouds) = white;
+    let laser_clouds: Vec<PoseCloud> = laser_clouds.into_iter().map(PoseCloud::Labelled).collect();
+    let wl_clouds: Vec<PoseCloud> = wl_clouds
+        .into_iter()
+        .map(|(points, colours)| PoseCloud::Coloured { points, colours })
         .collect();
-    let wl_clouds: Vec<PoseCloud> = white
-        .scans
-        .iter()
-        .map(|sc| PoseCloud::Coloured {
-            points: sc.points_mm(),
-            colours: sc.colours.clone(),
-        })
-        .collect();
-    let measured_laser = scanner(&laser.truth, laser_clouds, &laser_pipeline)?;
-    let measured_wl = scanner(&white.truth, wl_clouds, &wl_pipeline)?;
+    let measured_laser = scanner(&laser_truth, laser_clouds, &laser_pipeline)?;
+    let measured_wl = scanner(&wl_truth, wl_clouds, &wl_pipeline)?;
 
     // The inclinometer: phalanx j's inclination from mounting j's sweep.
     let n = motor.len();
