@@ -33,7 +33,17 @@ fn main() -> Result<()> {
             cargo(&["test", "--release", "--workspace"])?;
         }
         "test" => cargo(&["test", "--release", "--workspace"])?,
-        "bench" => cargo(&["bench", "--bench", "sweep", "--bench", "instruments"])?,
+        "bench" => cargo(&[
+            "bench",
+            "--bench",
+            "sweep",
+            "--bench",
+            "instruments",
+            "--bench",
+            "reconstruct",
+            "--bench",
+            "run",
+        ])?,
         _ => bail!("usage: cargo xtask ci|test|bench"),
     }
     Ok(())
