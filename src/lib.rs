@@ -8,6 +8,7 @@ pub mod instrument;
 pub mod paper;
 pub mod physics;
 pub mod reconstruct;
+pub mod report;
 pub mod rng;
 pub mod scenario;
 pub mod score;

@@ -1,5 +1,5 @@
-//! `digitus run` on paper.toml with a fixed seed writes report.json in the documented shape and
-//! poses.csv (one row per pose, source and phalanx); every source measures every pose; the
+//! `digitus run` on paper.toml with a fixed seed writes report.json in the documented shape,
+//! poses.csv (one row per pose, source and phalanx) and the SVG figures; every source measures every pose; the
 //! nominal finger's fitted laws follow eq. 10 (R² ≥ 0.98) and give the paper's sequence of
 //! five motion ranges.
 
@@ -90,6 +90,29 @@ fn run_writes_report_and_csv() {
     assert_eq!(seq, paper, "the nominal finger's motion ranges");
     assert_eq!(r["fingertip"].as_array().unwrap().len(), 11);
 
+    for name in [
+        "angles",
+        "std_dev",
+        "logistic_proximal",
+        "logistic_medial",
+        "logistic_distal",
+        "derivatives",
+        "fingertip",
+    ] {
+        let svg = std::fs::read_to_string(dir.path().join("plots").join(format!("{name}.svg")))
+            .unwrap_or_else(|e| panic!("plots/{name}.svg: {e}"));
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{name}"
+        );
+        assert!(
+            svg.contains("<text") && svg.contains("<polyline"),
+            "{name}: labels and lines"
+        );
+        if !matches!(name, "std_dev" | "derivatives") {
+            assert!(svg.contains("<circle"), "{name}: the measured points");
+        }
+    }
     let csv = std::fs::read_to_string(dir.path().join("poses.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 1 + 11 * 3 * 3);

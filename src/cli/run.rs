@@ -1,5 +1,5 @@
-//! `digitus run`: the paper's Sections 4–6 scored against truth; writes `report.json` and
-//! `poses.csv` into the output folder (atomically) and prints a summary table.
+//! `digitus run`: the paper's Sections 4–6 scored against truth; writes `report.json`,
+//! `poses.csv` and `plots/*.svg` into the output folder (atomically) and prints a summary table.
 
 use std::path::{Path, PathBuf};
 
@@ -69,6 +69,11 @@ pub(crate) fn run(path: &Path, out: Option<PathBuf>, seed: Option<u64>) -> Resul
     write_atomic(&dir.join("report.json"), &json).map_err(Failure::Other)?;
     let csv = csv_bytes(&report).map_err(Failure::Other)?;
     write_atomic(&dir.join("poses.csv"), &csv).map_err(Failure::Other)?;
+    let figures = digitus::report::figures(&report).map_err(|e| Failure::Other(e.into()))?;
+    for f in &figures {
+        write_atomic(&dir.join("plots").join(&f.file_name), f.svg.as_bytes())
+            .map_err(Failure::Other)?;
+    }
 
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED)
@@ -100,12 +105,14 @@ pub(crate) fn run(path: &Path, out: Option<PathBuf>, seed: Option<u64>) -> Resul
         row(&format!("logistic R² {name}"), &r2(&report.logistic, i));
     }
     println!(
-        "{} — seed {seed}, {} poses, {} failed; wrote {} and {}\n{t}",
+        "{} — seed {seed}, {} poses, {} failed; wrote {}, {} and {} plots in {}\n{t}",
         report.scenario,
         report.poses.len(),
         sm.failed_poses,
         dir.join("report.json").display(),
-        dir.join("poses.csv").display()
+        dir.join("poses.csv").display(),
+        figures.len(),
+        dir.join("plots").display()
     );
     Ok(())
 }

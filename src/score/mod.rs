@@ -18,7 +18,7 @@ pub use logistic::{LogisticFit, fit_logistic};
 pub use per_phalanx::PerPhalanx;
 pub use ranges::{MotionRange, motion_ranges};
 pub use run::{
-    FingertipPose, LogisticReport, PoseReport, RANGE_THRESHOLD, RangesReport, RunReport, SOURCES,
-    SourcePose, Sources, Summary, score_run,
+    FingertipPose, Laws, LogisticReport, PoseReport, RANGE_THRESHOLD, RangesReport, RunReport,
+    SOURCES, SourcePose, Sources, Summary, score_run,
 };
 pub use stats::{ErrorStats, sample_std_dev};

@@ -1,0 +1,6 @@
+/// Failures of the report stage.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReportError {
+    #[error("plot {figure}: {message}")]
+    Plot { figure: String, message: String },
+}
