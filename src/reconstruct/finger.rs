@@ -362,12 +362,15 @@ pub(crate) struct FitSetup {
     pub constraint_weight: f64,
 }
 
+/// Above three times this many points the fit first runs on an even subsample of about this
+/// size and then on all points from there: the subsample does the travelling, the full set
+/// the last iterations. The optimum is the full set's. Measured on the laser poses of
+/// paper.toml: against the fit on all points from the start it halves the passes over the
+/// points; a 10 000-point subsample leaves the full set 10 evaluations per pose where a
+/// 3 000-point one left 13.5.
+const COARSE_POINTS: usize = 10000;
+
 /// Fits the three cylinders from `start`.
-/// Above this many points the fit first runs on an even subsample of about this size and
-/// then on all points from there: the subsample does the travelling, the full set the last
-/// two or three iterations. The optimum is the full set's; measured on the laser poses it
-/// halves the passes over the points.
-const COARSE_POINTS: usize = 3000;
 
 pub(crate) fn solve(
     clouds: [&[V3]; 3],
