@@ -371,7 +371,6 @@ pub(crate) struct FitSetup {
 const COARSE_POINTS: usize = 10000;
 
 /// Fits the three cylinders from `start`.
-
 pub(crate) fn solve(
     clouds: [&[V3]; 3],
     start: &Axes,
