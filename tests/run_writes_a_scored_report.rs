@@ -118,3 +118,29 @@ fn run_writes_report_and_csv() {
     assert_eq!(lines.len(), 1 + 11 * 3 * 3);
     assert!(lines[0].starts_with("motor_deg,source,phalanx,truth_deg,measured_deg,error_deg"));
 }
+
+/// A source whose every pose fails (here the white light, with the proximal phalanx painted
+/// the table's colour) is reported as failed pose by pose; the other sources, the standard
+/// deviations (from the two left) and the rest of the report still complete.
+#[test]
+fn a_failing_source_is_reported_and_the_run_completes() {
+    let mut s = common::paper();
+    s.instruments.white_light.colours[0] = s.instruments.white_light.colours[4];
+    let r = digitus::score::score_run(&s, 7).unwrap();
+    assert_eq!(r.summary.failed_poses, 11);
+    for p in &r.poses {
+        let wl = &p.sources.white_light;
+        assert!(wl.measured_deg.is_none());
+        let why = wl.failure.as_deref().unwrap();
+        assert!(why.contains("proximal"), "{why}");
+        assert!(p.sources.laser.measured_deg.is_some());
+        assert!(p.sources.inclinometer.measured_deg.is_some());
+        assert!(
+            p.std_dev_deg.medial.is_some(),
+            "two sources still give a spread"
+        );
+    }
+    assert!(r.logistic.white_light.medial.is_none());
+    assert!(r.logistic.laser.medial.is_some());
+    assert!(r.summary.rms_error_deg.white_light.medial.is_none());
+}
