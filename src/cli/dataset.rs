@@ -296,7 +296,12 @@ fn inclinometer_of(path: &Path, motor: &[f64]) -> Result<[Vec<Option<f64>>; 3], 
     Ok(out)
 }
 
-pub(crate) fn score(dir: &Path, estimates: &Path, out: Option<PathBuf>) -> Result<(), Failure> {
+pub(crate) fn score(
+    dir: &Path,
+    estimates: &Path,
+    out: Option<PathBuf>,
+    recording: &super::recording::RecordingArgs,
+) -> Result<(), Failure> {
     let truth_path = dir.join("truth").join("truth.json");
     let truth: Truth = serde_json::from_value(read_json(&truth_path)?)
         .with_context(|| format!("{}: expected a digitus dataset truth", truth_path.display()))
@@ -338,5 +343,14 @@ pub(crate) fn score(dir: &Path, estimates: &Path, out: Option<PathBuf>) -> Resul
     report.estimates = Some(format!("estimates: {file}"));
     report.estimate_problems = problems;
     let out = out.unwrap_or_else(|| dir.join("score"));
-    super::run::write_outputs(&report, &out)
+    // No clouds or fits here: the recording holds the numbers and the summary.
+    let rec = super::recording::Recording::start(
+        recording,
+        &out,
+        &format!("{} seed {} (scored estimates)", s.name, truth.seed),
+        digitus::report::run_blueprint(),
+    )?;
+    super::run::write_outputs(&report, &out)?;
+    super::run::print_recording(super::run::log_recording(rec, &report, None)?);
+    Ok(())
 }

@@ -14,6 +14,7 @@ mod dataset;
 mod gate;
 mod montecarlo;
 mod reconstruct;
+mod recording;
 mod run;
 mod scan;
 mod truth;
@@ -51,6 +52,8 @@ enum Command {
         /// (see the README: it gets each pose's PLY and the nominal geometry, prints angles).
         #[arg(long, value_name = "CMD ARGS")]
         reconstructor: Option<String>,
+        #[command(flatten)]
+        recording: recording::RecordingArgs,
     },
     /// Monte-Carlo study: independent trials of the whole run (new physical runs, new noise),
     /// each seeded from the scenario seed and its index; writes trials.jsonl and summary.json.
@@ -74,6 +77,8 @@ enum Command {
         estimates: PathBuf,
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        recording: recording::RecordingArgs,
     },
     /// Join the shards of a Monte-Carlo study (folders written with --shard) into one.
     Merge {
@@ -216,7 +221,8 @@ pub fn main() -> ExitCode {
             dir,
             estimates,
             out,
-        } => dataset::score(&dir, &estimates, out),
+            recording,
+        } => dataset::score(&dir, &estimates, out, &recording),
         Command::Gate {
             scenarios,
             junit,
@@ -234,7 +240,8 @@ pub fn main() -> ExitCode {
             out,
             seed,
             reconstructor,
-        } => run::run(&scenario, out, seed, reconstructor.as_deref()),
+            recording,
+        } => run::run(&scenario, out, seed, reconstructor.as_deref(), &recording),
         Command::Scan {
             scenario,
             instrument,

@@ -23,6 +23,7 @@ use digitus::study::{
     StudySummary, TrialRecord, adaptive_check, grid_points, run_trial, summarize,
 };
 
+use super::recording::{Recording, RecordingArgs};
 use super::{Failure, write_atomic};
 
 #[derive(clap::Args)]
@@ -52,6 +53,8 @@ pub(crate) struct MonteCarloArgs {
     /// Reconstruct with this program instead of the built-in pipeline.
     #[arg(long, value_name = "CMD ARGS")]
     reconstructor: Option<String>,
+    #[command(flatten)]
+    recording: RecordingArgs,
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), String> {
@@ -158,11 +161,17 @@ fn run_batch(
     indices: Vec<u64>,
     file: &Mutex<std::fs::File>,
     bar: &indicatif::ProgressBar,
+    rec: Option<&Recording>,
 ) -> anyhow::Result<Vec<TrialRecord>> {
     indices
         .into_par_iter()
         .map(|i| {
             let r = run_trial(s, nominal, i, external);
+            // Into the recording first: a study interrupted in between has the trial in its
+            // recording and runs it again on --resume.
+            if let Some(rec) = rec {
+                digitus::report::record_trial(rec.stream(), &r)?;
+            }
             let mut line = serde_json::to_string(&r)?;
             line.push('\n');
             {
@@ -186,6 +195,7 @@ fn study(
     shard: Option<(u64, u64)>,
     resume: bool,
     external: Option<&ExternalReconstructor>,
+    recording: &RecordingArgs,
 ) -> Result<StudySummary, Failure> {
     let header = StudyHeader {
         scenario: s.clone(),
@@ -231,6 +241,18 @@ fn study(
     if let Mode::Fixed { trials } = mode {
         records.retain(|r| r.trial < trials as u64);
     }
+    let rec = Recording::start(
+        recording,
+        dir,
+        &format!("{} Monte-Carlo", s.name),
+        digitus::report::study_blueprint(),
+    )?;
+    if let Some(rec) = &rec {
+        // A resumed study's recording holds every trial, the earlier ones too.
+        for r in &records {
+            digitus::report::record_trial(rec.stream(), r).map_err(|e| other(anyhow!(e)))?;
+        }
+    }
     let file = Mutex::new(
         OpenOptions::new()
             .create(true)
@@ -262,7 +284,8 @@ fn study(
                 .filter(|&i| !done(&records, i))
                 .collect();
             let b = bar(pending.len() as u64);
-            let new = run_batch(s, &nominal, external, pending, &file, &b).map_err(other)?;
+            let new = run_batch(s, &nominal, external, pending, &file, &b, rec.as_ref())
+                .map_err(other)?;
             b.finish_and_clear();
             records.extend(new);
         }
@@ -288,7 +311,8 @@ fn study(
                 let next: Vec<u64> = (complete as u64..(complete + batch) as u64)
                     .filter(|&i| !done(&records, i))
                     .collect();
-                let new = run_batch(s, &nominal, external, next, &file, &b).map_err(other)?;
+                let new = run_batch(s, &nominal, external, next, &file, &b, rec.as_ref())
+                    .map_err(other)?;
                 records.extend(new);
             }
             b.finish_and_clear();
@@ -298,6 +322,11 @@ fn study(
     summary.adaptive = adaptive;
     let json = serde_json::to_vec_pretty(&summary).map_err(other)?;
     write_atomic(&dir.join("summary.json"), &json).map_err(other)?;
+    if let Some(rec) = rec {
+        digitus::report::record_study_summary(rec.stream(), &summary)
+            .map_err(|e| other(anyhow!(e)))?;
+        rec.finish()?;
+    }
     Ok(summary)
 }
 
@@ -407,7 +436,7 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
     let external = super::external(a.reconstructor.as_deref(), &s)?;
     pool.install(|| {
         if grid.is_empty() {
-            let summary = study(&s, &dir, mode, a.shard, a.resume, external.as_ref())?;
+            let summary = study(&s, &dir, mode, a.shard, a.resume, external.as_ref(), &a.recording)?;
             outln!("{}\nwrote {}", table(&summary), dir.join("summary.json").display());
             return Ok(());
         }
@@ -415,7 +444,15 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
         for p in &grid {
             let sub = p.scenario(&s).map_err(input)?;
             let sub_dir = dir.join("grid").join(format!("{:03}", p.index));
-            let summary = study(&sub, &sub_dir, mode.clone(), a.shard, a.resume, external.as_ref())?;
+            let summary = study(
+                &sub,
+                &sub_dir,
+                mode.clone(),
+                a.shard,
+                a.resume,
+                external.as_ref(),
+                &a.recording,
+            )?;
             let label: Vec<String> = p.values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
             outln!("{}: {}\n{}", sub_dir.display(), label.join(", "), table(&summary));
             done.push((p.clone(), summary));

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
 
-use digitus::score::{PerPhalanx, RunReport, SOURCES, SourcePose, score_run_using};
+use digitus::score::{PerPhalanx, RunReport, RunScene, SOURCES, SourcePose, score_run_scene};
 
+use super::recording::{Recording, RecordingArgs};
 use super::{Failure, write_atomic};
 
 fn source(p: &digitus::score::PoseReport, i: usize) -> &SourcePose {
@@ -63,14 +64,48 @@ pub(crate) fn run(
     out: Option<PathBuf>,
     seed: Option<u64>,
     reconstructor: Option<&str>,
+    recording: &RecordingArgs,
 ) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
     let seed = seed.unwrap_or(s.seed);
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
     let external = super::external(reconstructor, &s)?;
-    let report =
-        score_run_using(&s, seed, None, external.as_ref()).map_err(|e| Failure::Other(e.into()))?;
-    write_outputs(&report, &dir)
+    let rec = Recording::start(
+        recording,
+        &dir,
+        &format!("{} seed {seed}", s.name),
+        digitus::report::run_blueprint(),
+    )?;
+    let (report, scene) =
+        score_run_scene(&s, seed, None, external.as_ref()).map_err(|e| Failure::Other(e.into()))?;
+    // The files and the recording side by side: writing the files leaves a core idle.
+    let (written, recorded) = rayon::join(
+        || write_outputs(&report, &dir),
+        || log_recording(rec, &report, Some(&scene)),
+    );
+    written?;
+    print_recording(recorded?);
+    Ok(())
+}
+
+/// Logs the run into its recording and finishes it; the file's path, if one was written.
+pub(crate) fn log_recording(
+    rec: Option<Recording>,
+    report: &RunReport,
+    scene: Option<&RunScene>,
+) -> Result<Option<PathBuf>, Failure> {
+    let Some(rec) = rec else {
+        return Ok(None);
+    };
+    digitus::report::record_run(rec.stream(), report, scene)
+        .map_err(|e| Failure::Other(e.into()))?;
+    rec.finish()
+}
+
+pub(crate) fn print_recording(path: Option<PathBuf>) {
+    if let Some(path) = path {
+        outln!("wrote {}", path.display());
+    }
 }
 
 /// report.json, poses.csv, plots/*.svg and the summary tables: what `run` and `score` write.

@@ -3,4 +3,6 @@
 pub enum ReportError {
     #[error("plot {figure}: {message}")]
     Plot { figure: String, message: String },
+    #[error("recording: {0}")]
+    Recording(String),
 }

@@ -11,6 +11,7 @@ mod per_phalanx;
 mod ranges;
 mod reproduction;
 mod run;
+mod scene;
 mod stats;
 
 pub use error::ScoreError;
@@ -24,7 +25,8 @@ pub use reproduction::{
 pub use run::{
     FingertipPose, Laws, LogisticReport, NominalTruth, PoseReport, RANGE_THRESHOLD, RangesReport,
     RunReport, SOURCES, SourcePose, SourceSweep, Sources, Summary, external_angles, geometry_json,
-    inclinometer_sweep, nominal_truth, report_from, score_run, score_run_using, score_run_with,
-    truth_deg,
+    inclinometer_sweep, nominal_truth, report_from, score_run, score_run_scene, score_run_using,
+    score_run_with, truth_deg,
 };
+pub use scene::{RunScene, ScannerScene};
 pub use stats::{ErrorStats, sample_std_dev};

@@ -21,13 +21,15 @@ use super::logistic::{LogisticFit, fit_logistic};
 use super::per_phalanx::PerPhalanx;
 use super::ranges::{MotionRange, motion_ranges};
 use super::reproduction::{Reproduction, reproduction};
+use super::scene::{RunScene, ScannerScene};
 use super::stats::{ErrorStats, sample_std_dev};
 use crate::instrument::Instrument;
 use crate::instrument::{acquire_laser_clouds, acquire_white_light_clouds, read_inclinometer};
 use crate::paper::{Logistic, TABLE1};
 use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
 use crate::reconstruct::{
-    ExternalPose, ExternalReconstructor, NominalFinger, Pipeline, PoseCloud, View, sweep_angles_of,
+    ExternalPose, ExternalReconstructor, FittedAxis, NominalFinger, Pipeline, PoseCloud, View,
+    sweep_angles_of,
 };
 use crate::scenario::{Phalanx, Scenario};
 
@@ -168,6 +170,9 @@ impl SourceSweep {
 
 type Measured = SourceSweep;
 
+/// A scanner's fitted axes per pose (None where the pose failed), for the scene.
+type Fits = Vec<Option<[FittedAxis; 3]>>;
+
 fn deg(v: [f64; 3]) -> [f64; 3] {
     v.map(f64::to_degrees)
 }
@@ -226,10 +231,15 @@ pub fn inclinometer_sweep(
 
 fn scanner(
     truth: &TruthSweep,
-    clouds: Vec<PoseCloud>,
+    clouds: &[PoseCloud],
     pipeline: &Pipeline<'_>,
-) -> Result<Measured, ScoreError> {
-    let sweep = pipeline.sweep(&clouds);
+) -> Result<(Measured, Fits), ScoreError> {
+    let sweep = pipeline.sweep(clouds);
+    let fits = sweep
+        .poses
+        .iter()
+        .map(|p| p.fit.as_ref().ok().map(|f| f.axes.clone()))
+        .collect();
     let angles = sweep
         .poses
         .iter()
@@ -248,11 +258,14 @@ fn scanner(
         .iter()
         .map(|p| p.split.map(|s| s.points))
         .collect();
-    Ok(Measured {
-        angles,
-        truth_deg: truth_deg(truth),
-        points,
-    })
+    Ok((
+        Measured {
+            angles,
+            truth_deg: truth_deg(truth),
+            points,
+        },
+        fits,
+    ))
 }
 
 fn acquisition(e: impl std::fmt::Display) -> ScoreError {
@@ -313,7 +326,7 @@ pub fn nominal_truth(s: &Scenario) -> Result<NominalTruth, ScoreError> {
 
 /// Runs every source's acquisition, reconstructs and scores.
 pub fn score_run(s: &Scenario, seed: u64) -> Result<RunReport, ScoreError> {
-    score_runs(s, seed, None, None)
+    score_runs(s, seed, None, None, false).map(|(r, _)| r)
 }
 
 /// [`score_run`] with the nominal sweep given (or simulated if None) and the scanners' poses
@@ -324,7 +337,19 @@ pub fn score_run_using(
     nominal: Option<&NominalTruth>,
     external: Option<&ExternalReconstructor>,
 ) -> Result<RunReport, ScoreError> {
-    score_runs(s, seed, nominal, external)
+    score_runs(s, seed, nominal, external, false).map(|(r, _)| r)
+}
+
+/// [`score_run_using`], keeping what the run saw (clouds, fits, the true fingers) for the
+/// recording.
+pub fn score_run_scene(
+    s: &Scenario,
+    seed: u64,
+    nominal: Option<&NominalTruth>,
+    external: Option<&ExternalReconstructor>,
+) -> Result<(RunReport, RunScene), ScoreError> {
+    let (report, scene) = score_runs(s, seed, nominal, external, true)?;
+    Ok((report, scene.expect("the scene was asked for")))
 }
 
 /// The nominal geometry handed to an external reconstructor, as JSON.
@@ -342,10 +367,10 @@ pub fn geometry_json(s: &Scenario, instrument: Instrument) -> serde_json::Value 
 fn external_scanner(
     s: &Scenario,
     truth: &TruthSweep,
-    clouds: Vec<PoseCloud>,
+    clouds: &[PoseCloud],
     instrument: Instrument,
     ext: &ExternalReconstructor,
-) -> Result<Measured, ScoreError> {
+) -> Result<(Measured, Fits), ScoreError> {
     let io = |e: std::io::Error| ScoreError::Input(format!("external reconstructor: {e}"));
     let dir = tempfile::Builder::new()
         .prefix("digitus-reconstructor-")
@@ -358,11 +383,14 @@ fn external_scanner(
         .enumerate()
         .map(|(k, c)| ext.pose(c, k, &geometry, dir.path()))
         .collect();
-    Ok(Measured {
-        angles: external_angles(&results),
-        truth_deg: truth_deg(truth),
-        points: vec![None; clouds.len()],
-    })
+    Ok((
+        Measured {
+            angles: external_angles(&results),
+            truth_deg: truth_deg(truth),
+            points: vec![None; clouds.len()],
+        },
+        vec![None; clouds.len()],
+    ))
 }
 
 /// The external poses' joint angles in the shared definition (see `reconstruct::external`).
@@ -405,7 +433,7 @@ pub fn score_run_with(
     seed: u64,
     nominal: &NominalTruth,
 ) -> Result<RunReport, ScoreError> {
-    score_runs(s, seed, Some(nominal), None)
+    score_runs(s, seed, Some(nominal), None, false).map(|(r, _)| r)
 }
 
 fn score_runs(
@@ -413,7 +441,8 @@ fn score_runs(
     seed: u64,
     given: Option<&NominalTruth>,
     external: Option<&ExternalReconstructor>,
-) -> Result<RunReport, ScoreError> {
+    keep_scene: bool,
+) -> Result<(RunReport, Option<RunScene>), ScoreError> {
     let finger = NominalFinger::from_scenario(s);
     let paints = s.instruments.white_light.colours;
 
@@ -457,21 +486,21 @@ fn score_runs(
         view: View::Partial,
         ..laser_pipeline.clone()
     };
-    let (laser_truth, _, laser_clouds) = laser;
-    let (wl_truth, _, wl_clouds) = white;
+    let (laser_truth, laser_frame, laser_clouds) = laser;
+    let (wl_truth, wl_rig, wl_clouds) = white;
     let laser_clouds: Vec<PoseCloud> = laser_clouds.into_iter().map(PoseCloud::Labelled).collect();
     let wl_clouds: Vec<PoseCloud> = wl_clouds
         .into_iter()
         .map(|(points, colours)| PoseCloud::Coloured { points, colours })
         .collect();
-    let (measured_laser, measured_wl) = match external {
+    let ((measured_laser, laser_fits), (measured_wl, wl_fits)) = match external {
         None => (
-            scanner(&laser_truth, laser_clouds, &laser_pipeline)?,
-            scanner(&wl_truth, wl_clouds, &wl_pipeline)?,
+            scanner(&laser_truth, &laser_clouds, &laser_pipeline)?,
+            scanner(&wl_truth, &wl_clouds, &wl_pipeline)?,
         ),
         Some(ext) => (
-            external_scanner(s, &laser_truth, laser_clouds, Instrument::Laser, ext)?,
-            external_scanner(s, &wl_truth, wl_clouds, Instrument::WhiteLight, ext)?,
+            external_scanner(s, &laser_truth, &laser_clouds, Instrument::Laser, ext)?,
+            external_scanner(s, &wl_truth, &wl_clouds, Instrument::WhiteLight, ext)?,
         ),
     };
 
@@ -489,7 +518,27 @@ fn score_runs(
         &nominal_deg,
     );
     report.estimates = external.map(|e| format!("reconstructor: {}", e.argv.join(" ")));
-    Ok(report)
+    let scene = keep_scene.then(|| RunScene {
+        laser: ScannerScene {
+            frame: laser_frame,
+            truth: laser_truth,
+            clouds: laser_clouds,
+            fits: laser_fits,
+        },
+        white_light: ScannerScene {
+            frame: wl_rig.frame,
+            truth: wl_truth,
+            clouds: wl_clouds,
+            fits: wl_fits,
+        },
+        inclinometer: <[TruthSweep; 3]>::try_from(
+            inclino.into_iter().map(|r| r.sweep).collect::<Vec<_>>(),
+        )
+        .expect("one run per mounting"),
+        finger,
+        paints: paints.to_vec(),
+    });
+    Ok((report, scene))
 }
 
 /// The report of a run from its three sources' sweeps and the nominal finger's true angles

@@ -49,13 +49,7 @@ pub fn tolerance(u: f64, ndig: u32) -> f64 {
 }
 
 fn sweep_rms(r: &TrialRecord, i: usize, j: usize) -> Option<f64> {
-    let e = match i {
-        0 => &r.error_deg.laser,
-        1 => &r.error_deg.white_light,
-        _ => &r.error_deg.inclinometer,
-    };
-    let v: Vec<f64> = e.iter().flatten().map(|e| e.to_array()[j]).collect();
-    (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+    r.sweep_rms_deg(i, j)
 }
 
 fn mean_and_s(v: &[f64]) -> (f64, f64) {

@@ -36,6 +36,18 @@ pub struct TrialRecord {
 }
 
 impl TrialRecord {
+    /// The RMS error of source `i` (laser, white light, inclinometer), phalanx `j`, over the
+    /// poses of this trial's sweep that were measured; None if none was.
+    pub fn sweep_rms_deg(&self, i: usize, j: usize) -> Option<f64> {
+        let e = match i {
+            0 => &self.error_deg.laser,
+            1 => &self.error_deg.white_light,
+            _ => &self.error_deg.inclinometer,
+        };
+        let v: Vec<f64> = e.iter().flatten().map(|e| e.to_array()[j]).collect();
+        (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+    }
+
     fn failed(trial: u64, seed: u64, why: String) -> TrialRecord {
         TrialRecord {
             trial,

@@ -1,0 +1,200 @@
+//! The rerun recording of a command: its sinks (DIR/recording.rrd unless `--no-rrd`, a viewer
+//! started with `--spawn`, one reached with `--connect`), written atomically, and finished —
+//! footer included — also on Ctrl-C.
+//!
+//! The file is written as `.recording.rrd.partial` beside its final name and renamed once the
+//! stream is finished, so `recording.rrd` is always a complete recording.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, Once};
+use std::time::Duration;
+
+use anyhow::{Context, anyhow};
+use rerun::RecordingStream;
+
+use super::Failure;
+
+#[derive(clap::Args, Clone, Debug, Default)]
+pub(crate) struct RecordingArgs {
+    /// Also stream to a rerun viewer started from PATH (`pip install rerun-sdk==0.36.3`).
+    #[arg(long)]
+    pub spawn: bool,
+    /// Also stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL")]
+    pub connect: Option<String>,
+    /// Do not write DIR/recording.rrd.
+    #[arg(long)]
+    pub no_rrd: bool,
+}
+
+/// How long a finish waits for a viewer to take what is still queued.
+const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+
+type FileHandle = digitus::report::RrdWriterHandle<std::io::BufWriter<std::fs::File>>;
+
+struct Active {
+    rec: RecordingStream,
+    /// The file's writer, and its partial and final paths.
+    file: Option<(FileHandle, PathBuf, PathBuf)>,
+}
+
+impl Active {
+    fn finish(self) -> anyhow::Result<Option<PathBuf>> {
+        // Flushing drains the batcher into the sinks; then the file gets its footer, and
+        // disconnecting drops the sinks.
+        let flushed = self.rec.flush_with_timeout(FLUSH_TIMEOUT);
+        let file = match self.file {
+            None => None,
+            Some((handle, partial, path)) => {
+                let f = handle
+                    .finish()
+                    .with_context(|| format!("writing {}", partial.display()))?;
+                f.into_inner()
+                    .map_err(|e| anyhow!("writing {}: {}", partial.display(), e.error()))?;
+                std::fs::rename(&partial, &path).with_context(|| {
+                    format!("renaming {} to {}", partial.display(), path.display())
+                })?;
+                Some(path)
+            }
+        };
+        self.rec.disconnect();
+        drop(self.rec);
+        if let Err(e) = flushed {
+            // A viewer that went away must not cost the file.
+            if file.is_none() {
+                return Err(anyhow!("recording: {e}"));
+            }
+        }
+        Ok(file)
+    }
+}
+
+/// The recording being written, for the Ctrl-C handler.
+static ACTIVE: Mutex<Option<Active>> = Mutex::new(None);
+static HANDLER: Once = Once::new();
+
+fn install_handler() {
+    HANDLER.call_once(|| {
+        // Without a handler the default action of SIGINT still ends the process; a failure to
+        // install one only costs the footer of an interrupted recording.
+        let _ = ctrlc::set_handler(|| {
+            let active = ACTIVE.lock().ok().and_then(|mut a| a.take());
+            if let Some(a) = active {
+                match a.finish() {
+                    Ok(Some(p)) => eprintln!("interrupted: finished {}", p.display()),
+                    Ok(None) => eprintln!("interrupted: recording finished"),
+                    Err(e) => eprintln!("interrupted: {e:#}"),
+                }
+            } else {
+                eprintln!("interrupted");
+            }
+            std::process::exit(130);
+        });
+    });
+}
+
+/// A recording in progress; [`Recording::finish`] ends it.
+pub(crate) struct Recording {
+    rec: RecordingStream,
+}
+
+impl Recording {
+    /// The stream to log to.
+    pub(crate) fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Starts the recording `name` into `dir` and the viewers asked for, with `blueprint`;
+    /// None when every sink is turned off.
+    pub(crate) fn start(
+        args: &RecordingArgs,
+        dir: &Path,
+        name: &str,
+        blueprint: rerun::blueprint::Blueprint,
+    ) -> Result<Option<Recording>, Failure> {
+        let input = |e: anyhow::Error| Failure::Input(e);
+        let other = |e: anyhow::Error| Failure::Other(e);
+        let mut sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
+        if let Some(url) = &args.connect {
+            let uri: rerun::external::re_uri::ProxyUri = url.parse().map_err(|e| {
+                input(anyhow!(
+                    "--connect {url}: expected a viewer's URL such as \
+                     rerun+http://127.0.0.1:9876/proxy ({e})"
+                ))
+            })?;
+            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+        }
+        if args.spawn {
+            let opts = rerun::SpawnOptions {
+                // The viewer listens on every interface unless told otherwise.
+                extra_args: vec!["--bind".into(), "127.0.0.1".into()],
+                wait_for_bind: true,
+                ..Default::default()
+            };
+            let info = rerun::spawn(&opts).map_err(|e| {
+                input(anyhow!(
+                    "--spawn: could not start a rerun viewer from PATH ({e}); install one with \
+                     `pip install rerun-sdk==0.36.3`"
+                ))
+            })?;
+            let uri = format!("rerun+http://127.0.0.1:{}/proxy", info.port)
+                .parse()
+                .map_err(|e| other(anyhow!("viewer URL: {e}")))?;
+            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+        }
+        let file = if args.no_rrd {
+            None
+        } else {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("creating {}", dir.display()))
+                .map_err(other)?;
+            let partial = dir.join(".recording.rrd.partial");
+            let f = std::fs::File::create(&partial)
+                .with_context(|| format!("writing {}", partial.display()))
+                .map_err(other)?;
+            let (sink, handle) =
+                digitus::report::rrd_writer(std::io::BufWriter::with_capacity(1 << 20, f))
+                    .with_context(|| format!("writing {}", partial.display()))
+                    .map_err(other)?;
+            sinks.push(Box::new(sink));
+            Some((handle, partial, dir.join("recording.rrd")))
+        };
+        if sinks.is_empty() {
+            return Ok(None);
+        }
+        let rec = rerun::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
+            .recording_name(name)
+            .buffered()
+            .context("starting the recording")
+            .map_err(other)?;
+        // The wall clock would be the only thing in the recording that differs between two
+        // runs of one scenario and seed.
+        rec.set_log_time_enabled(false);
+        rec.set_sinks(sinks);
+        blueprint
+            .send(&rec, rerun::blueprint::BlueprintActivation::default())
+            .context("sending the blueprint")
+            .map_err(other)?;
+        install_handler();
+        *ACTIVE
+            .lock()
+            .map_err(|_| other(anyhow!("recording lock")))? = Some(Active {
+            rec: rec.clone(),
+            file,
+        });
+        Ok(Some(Recording { rec }))
+    }
+
+    /// Ends the recording: the footer written, the file in place. Returns its path.
+    pub(crate) fn finish(self) -> Result<Option<PathBuf>, Failure> {
+        drop(self.rec);
+        let active = ACTIVE
+            .lock()
+            .map_err(|_| Failure::Other(anyhow!("recording lock")))?
+            .take();
+        match active {
+            Some(a) => a.finish().map_err(Failure::Other),
+            None => Ok(None),
+        }
+    }
+}

@@ -1,0 +1,557 @@
+//! The rerun recording of a run or a study: what the run saw in 3-D beside the numbers of its
+//! report, on the `motor_deg` timeline (a study's trials on `trial`).
+//!
+//! Entity layout (README, "Recording"):
+//! - `world`: view coordinates (y up: gravity is −y) and the annotation context that names and
+//!   colours the classes: 0 proximal, 1 medial, 2 distal, then the white light's other paints.
+//! - `world/truth/<source>/<phalanx>`: the true phalanx of the source's own run as a cylinder
+//!   (nominal radius and length, base frame, mm); `world/truth/<source>/fingertip`: the true
+//!   fingertip's path so far (line strip).
+//! - `world/scan/<source>`: the instrument's placement (instrument → base, static); the cloud
+//!   as delivered, in the instrument's frame, classed by phalanx: the laser's three clouds as
+//!   `world/scan/laser/<phalanx>`, the white light's one as `world/scan/white_light/cloud`
+//!   (each point classed by its nearest paint).
+//! - `world/fit/<source>`: the same placement; `world/fit/<source>/<phalanx>`: the fitted
+//!   cylinders; `world/fit/<source>/fingertip`: the fitted fingertip's path so far.
+//! - `angles/<source>/<phalanx>`, `truth/<source>/<phalanx>`, `error/<source>/<phalanx>`,
+//!   `std_dev/<phalanx>`: the report's per-pose numbers, degrees (the same f64 values).
+//! - `failures`: a text log line per failed pose; `summary`: the report's summary as markdown.
+//!
+//! Timelines: `motor_deg` (the commanded shaft rotation rounded to whole degrees: the paper's
+//! 18° steps are exact) and `pose` (the pose's index, exact whatever the steps). The scene is
+//! placed with the instrument frames the simulation knows (truth): the reconstruction never saw
+//! them.
+//!
+//! Never opens files or viewers: the caller hands a stream with its sinks set.
+
+use rapier3d_f64::glamx::{DQuat, DVec3};
+use rerun::RecordingStream;
+
+use super::error::ReportError;
+use crate::physics::TruthSweep;
+use crate::reconstruct::{FittedAxis, PoseCloud};
+use crate::score::{PerPhalanx, RunReport, RunScene, SOURCES, ScannerScene, SourcePose};
+use crate::study::{StudySummary, TrialRecord};
+
+/// The application id the viewer groups digitus recordings under.
+pub const APPLICATION_ID: &str = "digitus";
+
+/// Phalanx names in class order.
+pub const PHALANGES: [&str; 3] = ["proximal", "medial", "distal"];
+
+fn err(e: impl std::fmt::Display) -> ReportError {
+    ReportError::Recording(e.to_string())
+}
+
+fn source_pose(p: &crate::score::PoseReport, i: usize) -> &SourcePose {
+    match i {
+        0 => &p.sources.laser,
+        1 => &p.sources.white_light,
+        _ => &p.sources.inclinometer,
+    }
+}
+
+/// The value of the `motor_deg` timeline for a motor angle.
+pub fn motor_time(motor_deg: f64) -> i64 {
+    motor_deg.round() as i64
+}
+
+/// The layout the viewer opens on: the 3-D scene beside the joint angles, their errors and the
+/// inclinometer-to-scanner spread (Fig. 11); the summary in a tab behind the scene.
+pub fn run_blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{
+        Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical,
+    };
+    Blueprint::new(Horizontal::new([
+        Tabs::new([
+            Spatial3DView::new("finger").with_origin("/world").into(),
+            TextDocumentView::new("summary")
+                .with_origin("/summary")
+                .into(),
+        ])
+        .into(),
+        Vertical::new([
+            TimeSeriesView::new("joint angles (°)")
+                .with_origin("/angles")
+                .into(),
+            TimeSeriesView::new("error against truth (°)")
+                .with_origin("/error")
+                .into(),
+            TimeSeriesView::new("std dev across sources, Fig. 11 (°)")
+                .with_origin("/std_dev")
+                .into(),
+        ])
+        .into(),
+    ]))
+    .with_auto_views(false)
+}
+
+/// The layout of a study: the per-trial figures and the summary.
+pub fn study_blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{Blueprint, Horizontal, TextDocumentView, TimeSeriesView, Vertical};
+    Blueprint::new(Horizontal::new([
+        Vertical::new([
+            TimeSeriesView::new("sweep RMS error per trial (°)")
+                .with_origin("/trial/rms_error")
+                .into(),
+            TimeSeriesView::new("Fig. 11 mean per trial (°)")
+                .with_origin("/trial/std_dev_mean")
+                .into(),
+        ])
+        .into(),
+        TextDocumentView::new("summary")
+            .with_origin("/summary")
+            .into(),
+    ]))
+    .with_auto_views(false)
+}
+
+/// The class colours: the white light's paints (proximal, medial, distal, others).
+fn log_world(rec: &RecordingStream, paints: &[[u8; 3]]) -> Result<(), ReportError> {
+    rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())
+        .map_err(err)?;
+    let classes: Vec<rerun::datatypes::ClassDescriptionMapElem> = (0..paints.len().max(3))
+        .map(|k| {
+            let label = match PHALANGES.get(k) {
+                Some(p) => p.to_string(),
+                None => format!("other paint {}", k - 2),
+            };
+            let c = paints.get(k).copied().unwrap_or([200, 200, 200]);
+            (k as u16, label.as_str(), rerun::datatypes::Rgba32::from(c)).into()
+        })
+        .collect();
+    rec.log_static("world", &rerun::AnnotationContext::new(classes))
+        .map_err(err)
+}
+
+fn quat_z_to(dir: DVec3) -> rerun::Quaternion {
+    let q = DQuat::from_rotation_arc(DVec3::Z, dir.normalize());
+    rerun::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32])
+}
+
+/// Cylinders from (start, end, radius) in mm, classed by phalanx.
+fn cylinders(
+    c: &[([f64; 3], [f64; 3], f64)],
+    fill: rerun::components::FillMode,
+) -> Vec<rerun::Cylinders3D> {
+    c.iter()
+        .enumerate()
+        .map(|(j, (a, b, r))| {
+            let (a, b) = (DVec3::from_array(*a), DVec3::from_array(*b));
+            let mid = (a + b) * 0.5;
+            rerun::Cylinders3D::from_lengths_and_radii([(b - a).length() as f32], [*r as f32])
+                .with_centers([[mid.x as f32, mid.y as f32, mid.z as f32]])
+                .with_quaternions([quat_z_to(b - a)])
+                .with_class_ids([j as u16])
+                .with_fill_mode(fill)
+        })
+        .collect()
+}
+
+/// The true phalanges of a sweep's pose `k` (base frame, mm): the proximal hinge, then along
+/// the axis for the nominal length.
+fn truth_segments(
+    t: &TruthSweep,
+    k: usize,
+    j: usize,
+    scene: &RunScene,
+) -> ([f64; 3], [f64; 3], f64) {
+    let l = &t.poses[k].links[j];
+    let a = DVec3::from_array(l.hinge) * 1000.0;
+    let b = a + DVec3::from_array(l.axis) * scene.finger.length_mm[j];
+    (a.to_array(), b.to_array(), scene.finger.radius_mm[j])
+}
+
+fn fit_segments(f: &[FittedAxis; 3]) -> [([f64; 3], [f64; 3], f64); 3] {
+    [0, 1, 2].map(|j| (f[j].start_mm, f[j].end_mm, f[j].radius_mm))
+}
+
+fn strip(points: &[[f64; 3]]) -> rerun::LineStrips3D {
+    let p: Vec<[f32; 3]> = points.iter().map(|p| p.map(|x| x as f32)).collect();
+    rerun::LineStrips3D::new([p])
+}
+
+fn placement(s: &ScannerScene) -> rerun::Transform3D {
+    let q = s.frame.rotation;
+    let o = s.frame.origin;
+    rerun::Transform3D::from_translation_rotation(
+        [o.x as f32, o.y as f32, o.z as f32],
+        rerun::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32]),
+    )
+}
+
+/// The white light's points classed by their nearest paint (the laser's clouds come labelled).
+fn classes(c: &PoseCloud, paints: &[[u8; 3]]) -> Vec<u16> {
+    let PoseCloud::Coloured { colours, .. } = c else {
+        return Vec::new();
+    };
+    let nearest = |c: &[u8; 3]| {
+        let d = |p: &[u8; 3]| {
+            (0..3)
+                .map(|i| (i32::from(c[i]) - i32::from(p[i])).pow(2))
+                .sum::<i32>()
+        };
+        (0..paints.len())
+            .min_by_key(|&k| d(&paints[k]))
+            .unwrap_or(0) as u16
+    };
+    colours.iter().map(nearest).collect()
+}
+
+/// Points as a `Points3D:positions` batch, built straight from a flat f32 buffer. rerun's
+/// generated serialiser goes element by element through options and iterator adaptors: on
+/// paper.toml's 1.3 million laser points it took 100 of the recording's 120 ms.
+fn positions(points: &[[f64; 3]]) -> Result<rerun::SerializedComponentBatch, ReportError> {
+    use rerun::Loggable as _;
+    use rerun::external::arrow::array::{FixedSizeListArray, Float32Array};
+    use rerun::external::arrow::datatypes::DataType;
+    let DataType::FixedSizeList(field, 3) = rerun::components::Position3D::arrow_datatype() else {
+        return Err(err("Position3D is not a list of three floats"));
+    };
+    let flat: Vec<f32> = points.iter().flatten().map(|&x| x as f32).collect();
+    let array = FixedSizeListArray::try_new(
+        field,
+        3,
+        std::sync::Arc::new(Float32Array::from(flat)),
+        None,
+    )
+    .map_err(err)?;
+    Ok(rerun::SerializedComponentBatch::new(
+        std::sync::Arc::new(array),
+        rerun::Points3D::descriptor_positions(),
+    ))
+}
+
+/// One row of a large archetype as its own chunk, past the batcher: the batcher would copy
+/// the clouds once more to concatenate them into 2 MiB chunks.
+fn send_row(
+    rec: &RecordingStream,
+    entity: String,
+    k: usize,
+    motor_deg: f64,
+    points: rerun::Points3D,
+) -> Result<(), ReportError> {
+    let times = [
+        rerun::log::TimeColumn::new_sequence("pose", [k as i64]),
+        rerun::log::TimeColumn::new_sequence("motor_deg", [motor_time(motor_deg)]),
+    ];
+    let columns: Vec<rerun::SerializedComponentColumn> =
+        rerun::AsComponents::as_serialized_batches(&points)
+            .into_iter()
+            .map(|b| {
+                let n = b.array.len();
+                b.partitioned([n])
+            })
+            .collect::<Result<_, _>>()
+            .map_err(err)?;
+    rec.send_columns(entity, times, columns).map_err(err)
+}
+
+fn set_pose(rec: &RecordingStream, k: usize, motor_deg: f64) {
+    rec.set_time_sequence("pose", k as i64);
+    rec.set_time_sequence("motor_deg", motor_time(motor_deg));
+}
+
+/// The scene of one scanner: placement (static), then per pose the cloud, the fitted and the
+/// true cylinders, and the fingertips' paths so far.
+fn log_scanner(
+    rec: &RecordingStream,
+    name: &str,
+    s: &ScannerScene,
+    scene: &RunScene,
+    motor_deg: &[f64],
+) -> Result<(), ReportError> {
+    rec.log_static(format!("world/scan/{name}"), &placement(s))
+        .map_err(err)?;
+    rec.log_static(format!("world/fit/{name}"), &placement(s))
+        .map_err(err)?;
+    let mut tip_truth = Vec::new();
+    let mut tip_fit = Vec::new();
+    for (k, &m) in motor_deg.iter().enumerate() {
+        set_pose(rec, k, m);
+        match s.clouds.get(k) {
+            // One entity per phalanx, its class splatted: no per-point class array for the
+            // million points of a laser sweep.
+            Some(PoseCloud::Labelled(parts)) => {
+                for (j, part) in parts.iter().enumerate() {
+                    let mut points = rerun::Points3D::update_fields()
+                        .with_class_ids([j as u16])
+                        .with_radii([0.15f32]);
+                    points.positions = Some(positions(part)?);
+                    send_row(
+                        rec,
+                        format!("world/scan/{name}/{}", PHALANGES[j]),
+                        k,
+                        m,
+                        points,
+                    )?;
+                }
+            }
+            Some(c @ PoseCloud::Coloured { points: p, .. }) => {
+                let mut points = rerun::Points3D::update_fields()
+                    .with_class_ids(classes(c, &scene.paints))
+                    .with_radii([0.15f32]);
+                points.positions = Some(positions(p)?);
+                send_row(rec, format!("world/scan/{name}/cloud"), k, m, points)?;
+            }
+            None => {}
+        }
+        if k < s.truth.poses.len() {
+            let seg = [0, 1, 2].map(|j| truth_segments(&s.truth, k, j, scene));
+            log_truth_cylinders(rec, name, &seg)?;
+            tip_truth.push(seg[2].1);
+            rec.log(format!("world/truth/{name}/fingertip"), &strip(&tip_truth))
+                .map_err(err)?;
+        }
+        match s.fits.get(k).and_then(Option::as_ref) {
+            Some(f) => {
+                let seg = fit_segments(f);
+                for (j, c) in cylinders(&seg, rerun::components::FillMode::Solid)
+                    .iter()
+                    .enumerate()
+                {
+                    rec.log(format!("world/fit/{name}/{}", PHALANGES[j]), c)
+                        .map_err(err)?;
+                }
+                tip_fit.push(seg[2].1);
+                rec.log(format!("world/fit/{name}/fingertip"), &strip(&tip_fit))
+                    .map_err(err)?;
+            }
+            None => {
+                // No fit at this pose: clear the last pose's cylinders so the view does not
+                // show a stale fit.
+                for p in PHALANGES {
+                    rec.log(format!("world/fit/{name}/{p}"), &rerun::Clear::flat())
+                        .map_err(err)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn log_truth_cylinders(
+    rec: &RecordingStream,
+    name: &str,
+    seg: &[([f64; 3], [f64; 3], f64); 3],
+) -> Result<(), ReportError> {
+    for (j, c) in cylinders(seg, rerun::components::FillMode::MajorWireframe)
+        .iter()
+        .enumerate()
+    {
+        rec.log(format!("world/truth/{name}/{}", PHALANGES[j]), c)
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The inclinometer's true finger: phalanx j from the run with the sensor on phalanx j.
+fn log_inclinometer_truth(
+    rec: &RecordingStream,
+    scene: &RunScene,
+    motor_deg: &[f64],
+) -> Result<(), ReportError> {
+    let mut tip = Vec::new();
+    for (k, &m) in motor_deg.iter().enumerate() {
+        if scene.inclinometer.iter().any(|t| k >= t.poses.len()) {
+            break;
+        }
+        set_pose(rec, k, m);
+        let seg = [0, 1, 2].map(|j| truth_segments(&scene.inclinometer[j], k, j, scene));
+        log_truth_cylinders(rec, "inclinometer", &seg)?;
+        tip.push(seg[2].1);
+        rec.log("world/truth/inclinometer/fingertip", &strip(&tip))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:.4}")).unwrap_or_else(|| "–".into())
+}
+
+fn row(label: &str, v: &PerPhalanx<Option<f64>>) -> String {
+    let c = v.to_array().map(cell);
+    format!("| {label} | {} | {} | {} |\n", c[0], c[1], c[2])
+}
+
+/// The report's summary as markdown.
+pub fn run_summary_markdown(r: &RunReport) -> String {
+    let sm = &r.summary;
+    let mut md = format!(
+        "# {} — seed {}\n\n{} poses, {} failed; fit method `{:?}`{}.\n\n",
+        r.scenario,
+        r.seed,
+        r.poses.len(),
+        sm.failed_poses,
+        r.method,
+        r.estimates
+            .as_ref()
+            .map(|e| format!("; scanners' angles from {e}"))
+            .unwrap_or_default()
+    );
+    md.push_str("| degrees | proximal | medial | distal |\n|---|---|---|---|\n");
+    md.push_str(&row("RMS error laser", &sm.rms_error_deg.laser));
+    md.push_str(&row("RMS error white light", &sm.rms_error_deg.white_light));
+    md.push_str(&row(
+        "RMS error inclinometer",
+        &sm.rms_error_deg.inclinometer,
+    ));
+    md.push_str(&row("std dev mean (Fig. 11)", &sm.std_dev_mean_deg));
+    md.push_str(&row("std dev peak (Fig. 11)", &sm.std_dev_peak_deg));
+    md.push_str(&row(
+        "repeatability (truth spread)",
+        &sm.repeatability_std_dev_mean_deg,
+    ));
+    md.push_str("\n## Beside the paper\n\n| check | run | paper | |\n|---|---|---|---|\n");
+    for c in &r.reproduction.checks {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} |\n",
+            c.name,
+            cell(c.value),
+            c.paper,
+            if c.pass { "ok" } else { "**off**" }
+        ));
+    }
+    md.push_str(&format!(
+        "\nReproduces Fig. 11 and Table 1: **{}**.\n",
+        if r.reproduction.pass { "yes" } else { "no" }
+    ));
+    md
+}
+
+/// Logs a run: the world (if the scene is given: `digitus score` has no clouds), the time
+/// series of the report, the failures and the summary. The blueprint is the caller's to send.
+pub fn record_run(
+    rec: &RecordingStream,
+    report: &RunReport,
+    scene: Option<&RunScene>,
+) -> Result<(), ReportError> {
+    let motor: Vec<f64> = report.poses.iter().map(|p| p.motor_deg).collect();
+    if let Some(scene) = scene {
+        log_world(rec, &scene.paints)?;
+        log_scanner(rec, "laser", &scene.laser, scene, &motor)?;
+        log_scanner(rec, "white_light", &scene.white_light, scene, &motor)?;
+        log_inclinometer_truth(rec, scene, &motor)?;
+    }
+    for (i, source) in SOURCES.iter().enumerate() {
+        for p in PHALANGES {
+            for kind in ["angles", "truth", "error"] {
+                rec.log_static(
+                    format!("{kind}/{source}/{p}"),
+                    &rerun::SeriesLines::new().with_names([format!("{kind} {source} {p}")]),
+                )
+                .map_err(err)?;
+            }
+            if i == 0 {
+                rec.log_static(
+                    format!("std_dev/{p}"),
+                    &rerun::SeriesLines::new().with_names([format!("std dev {p}")]),
+                )
+                .map_err(err)?;
+            }
+        }
+    }
+    for (k, pose) in report.poses.iter().enumerate() {
+        set_pose(rec, k, pose.motor_deg);
+        for (i, source) in SOURCES.iter().enumerate() {
+            let s = source_pose(pose, i);
+            for (j, p) in PHALANGES.iter().enumerate() {
+                let mut series = vec![("truth", Some(s.truth_deg.to_array()[j]))];
+                series.push(("angles", s.measured_deg.map(|m| m.to_array()[j])));
+                series.push(("error", s.error_deg.map(|m| m.to_array()[j])));
+                for (kind, v) in series {
+                    if let Some(v) = v {
+                        rec.log(format!("{kind}/{source}/{p}"), &rerun::Scalars::single(v))
+                            .map_err(err)?;
+                    }
+                }
+            }
+            if let Some(f) = &s.failure {
+                rec.log(
+                    "failures",
+                    &rerun::TextLog::new(format!("{source}, pose {k} ({} °): {f}", pose.motor_deg))
+                        .with_level(rerun::TextLogLevel::WARN),
+                )
+                .map_err(err)?;
+            }
+        }
+        for (j, p) in PHALANGES.iter().enumerate() {
+            if let Some(v) = pose.std_dev_deg.to_array()[j] {
+                rec.log(format!("std_dev/{p}"), &rerun::Scalars::single(v))
+                    .map_err(err)?;
+            }
+        }
+    }
+    rec.log_static(
+        "summary",
+        &rerun::TextDocument::from_markdown(run_summary_markdown(report)),
+    )
+    .map_err(err)
+}
+
+/// Logs one finished trial of a study on the `trial` timeline: each source's RMS error over
+/// its sweep, and Fig. 11's mean and peak.
+pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), ReportError> {
+    rec.set_time_sequence("trial", r.trial as i64);
+    if let Some(f) = &r.failure {
+        return rec
+            .log(
+                "failures",
+                &rerun::TextLog::new(format!("trial {}: {f}", r.trial))
+                    .with_level(rerun::TextLogLevel::WARN),
+            )
+            .map_err(err);
+    }
+    for (i, source) in SOURCES.iter().enumerate() {
+        for (j, p) in PHALANGES.iter().enumerate() {
+            if let Some(v) = r.sweep_rms_deg(i, j) {
+                rec.log(
+                    format!("trial/rms_error/{source}/{p}"),
+                    &rerun::Scalars::single(v),
+                )
+                .map_err(err)?;
+            }
+        }
+    }
+    for (j, p) in PHALANGES.iter().enumerate() {
+        for (kind, v) in [
+            ("std_dev_mean", r.std_dev_mean_deg.to_array()[j]),
+            ("std_dev_peak", r.std_dev_peak_deg.to_array()[j]),
+        ] {
+            if let Some(v) = v {
+                rec.log(format!("trial/{kind}/{p}"), &rerun::Scalars::single(v))
+                    .map_err(err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A study's summary as markdown (static `summary`).
+pub fn record_study_summary(rec: &RecordingStream, s: &StudySummary) -> Result<(), ReportError> {
+    let mut md = format!(
+        "# {} — Monte-Carlo, seed {}\n\n{} trials ({} failed as a whole); {:.0} % reproduce the \
+         paper's Fig. 11 and Table 1.\n\n| RMS error, pooled (95 % CI) | proximal | medial | distal |\n|---|---|---|---|\n",
+        s.scenario,
+        s.seed,
+        s.trials,
+        s.failed_trials,
+        100.0 * s.reproduction_fraction
+    );
+    for (i, source) in SOURCES.iter().enumerate() {
+        let st = match i {
+            0 => &s.error_deg.laser,
+            1 => &s.error_deg.white_light,
+            _ => &s.error_deg.inclinometer,
+        };
+        let c = st.to_array().map(|d| {
+            d.as_ref()
+                .map(|d| format!("{:.4} ({:.4}–{:.4})", d.rms, d.rms_ci95[0], d.rms_ci95[1]))
+                .unwrap_or_else(|| "–".into())
+        });
+        md.push_str(&format!("| {source} | {} | {} | {} |\n", c[0], c[1], c[2]));
+    }
+    rec.log_static("summary", &rerun::TextDocument::from_markdown(md))
+        .map_err(err)
+}
