@@ -170,7 +170,7 @@ fn run_batch(
             // Into the recording first: a study interrupted in between has the trial in its
             // recording and runs it again on --resume.
             if let Some(rec) = rec {
-                digitus::report::record_trial(rec.stream(), &r)?;
+                rec.each(|s| digitus::report::record_trial(s, &r))?;
             }
             let mut line = serde_json::to_string(&r)?;
             line.push('\n');
@@ -250,7 +250,8 @@ fn study(
     if let Some(rec) = &rec {
         // A resumed study's recording holds every trial, the earlier ones too.
         for r in &records {
-            digitus::report::record_trial(rec.stream(), r).map_err(|e| other(anyhow!(e)))?;
+            rec.each(|s| digitus::report::record_trial(s, r))
+                .map_err(|e| other(anyhow!(e)))?;
         }
     }
     let file = Mutex::new(
@@ -323,7 +324,7 @@ fn study(
     let json = serde_json::to_vec_pretty(&summary).map_err(other)?;
     write_atomic(&dir.join("summary.json"), &json).map_err(other)?;
     if let Some(rec) = rec {
-        digitus::report::record_study_summary(rec.stream(), &summary)
+        rec.each(|s| digitus::report::record_study_summary(s, &summary))
             .map_err(|e| other(anyhow!(e)))?;
         rec.finish()?;
     }

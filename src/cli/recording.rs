@@ -28,24 +28,58 @@ pub(crate) struct RecordingArgs {
 }
 
 /// How long a finish waits for a viewer to take what is still queued.
-const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+const VIEWER_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long it waits for the file (local disk: only a failing disk comes near it).
+const FILE_TIMEOUT: Duration = Duration::from_secs(120);
 
 type FileHandle = digitus::report::RrdWriterHandle<std::io::BufWriter<std::fs::File>>;
 
+/// The file and the viewers are two streams of one recording (the same recording id): a
+/// viewer that stops taking data applies backpressure to its stream only, so it can never
+/// stall or cost the file.
 struct Active {
-    rec: RecordingStream,
-    /// The file's writer, and its partial and final paths.
-    file: Option<(FileHandle, PathBuf, PathBuf)>,
+    /// The file's stream, its writer, and its partial and final paths.
+    file: Option<(RecordingStream, FileHandle, PathBuf, PathBuf)>,
+    viewers: Option<RecordingStream>,
+}
+
+/// What finishing gave: the file written, and a warning about the viewers, if any.
+struct Finished {
+    file: Option<PathBuf>,
+    warning: Option<String>,
 }
 
 impl Active {
-    fn finish(self) -> anyhow::Result<Option<PathBuf>> {
-        // Flushing drains the batcher into the sinks; then the file gets its footer, and
-        // disconnecting drops the sinks.
-        let flushed = self.rec.flush_with_timeout(FLUSH_TIMEOUT);
+    fn streams(&self) -> Vec<RecordingStream> {
+        self.file
+            .iter()
+            .map(|f| f.0.clone())
+            .chain(self.viewers.clone())
+            .collect()
+    }
+
+    fn finish(self) -> anyhow::Result<Finished> {
+        let mut warning = None;
+        if let Some(rec) = self.viewers {
+            match rec.flush_with_timeout(VIEWER_TIMEOUT) {
+                Ok(()) => rec.disconnect(),
+                Err(e) => {
+                    warning = Some(format!(
+                        "the viewer did not take the whole recording within {} s ({e}); the \
+                         file has it all",
+                        VIEWER_TIMEOUT.as_secs()
+                    ));
+                    // Its sink is blocked on the viewer: dropping it could wait for ever.
+                    std::mem::forget(rec);
+                }
+            }
+        }
         let file = match self.file {
             None => None,
-            Some((handle, partial, path)) => {
+            Some((rec, handle, partial, path)) => {
+                // Flushing drains the batcher into the writer; then the footer, the rename.
+                rec.flush_with_timeout(FILE_TIMEOUT)
+                    .map_err(|e| anyhow!("writing {}: {e}", partial.display()))?;
                 let f = handle
                     .finish()
                     .with_context(|| format!("writing {}", partial.display()))?;
@@ -54,18 +88,11 @@ impl Active {
                 std::fs::rename(&partial, &path).with_context(|| {
                     format!("renaming {} to {}", partial.display(), path.display())
                 })?;
+                rec.disconnect();
                 Some(path)
             }
         };
-        self.rec.disconnect();
-        drop(self.rec);
-        if let Err(e) = flushed {
-            // A viewer that went away must not cost the file.
-            if file.is_none() {
-                return Err(anyhow!("recording: {e}"));
-            }
-        }
-        Ok(file)
+        Ok(Finished { file, warning })
     }
 }
 
@@ -81,8 +108,15 @@ fn install_handler() {
             let active = ACTIVE.lock().ok().and_then(|mut a| a.take());
             if let Some(a) = active {
                 match a.finish() {
-                    Ok(Some(p)) => eprintln!("interrupted: finished {}", p.display()),
-                    Ok(None) => eprintln!("interrupted: recording finished"),
+                    Ok(f) => {
+                        if let Some(w) = f.warning {
+                            eprintln!("warning: {w}");
+                        }
+                        match f.file {
+                            Some(p) => eprintln!("interrupted: finished {}", p.display()),
+                            None => eprintln!("interrupted: recording finished"),
+                        }
+                    }
                     Err(e) => eprintln!("interrupted: {e:#}"),
                 }
             } else {
@@ -95,13 +129,16 @@ fn install_handler() {
 
 /// A recording in progress; [`Recording::finish`] ends it.
 pub(crate) struct Recording {
-    rec: RecordingStream,
+    streams: Vec<RecordingStream>,
 }
 
 impl Recording {
-    /// The stream to log to.
-    pub(crate) fn stream(&self) -> &RecordingStream {
-        &self.rec
+    /// Logs through `f` into every stream (the file's, the viewers').
+    pub(crate) fn each(
+        &self,
+        f: impl Fn(&RecordingStream) -> Result<(), digitus::report::ReportError>,
+    ) -> Result<(), digitus::report::ReportError> {
+        self.streams.iter().try_for_each(f)
     }
 
     /// Starts the recording `name` into `dir` and the viewers asked for, with `blueprint`;
@@ -114,7 +151,7 @@ impl Recording {
     ) -> Result<Option<Recording>, Failure> {
         let input = |e: anyhow::Error| Failure::Input(e);
         let other = |e: anyhow::Error| Failure::Other(e);
-        let mut sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
+        let mut viewer_sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
         if let Some(url) = &args.connect {
             let uri: rerun::external::re_uri::ProxyUri = url.parse().map_err(|e| {
                 input(anyhow!(
@@ -122,7 +159,7 @@ impl Recording {
                      rerun+http://127.0.0.1:9876/proxy ({e})"
                 ))
             })?;
-            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+            viewer_sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
         }
         if args.spawn {
             let opts = rerun::SpawnOptions {
@@ -140,8 +177,27 @@ impl Recording {
             let uri = format!("rerun+http://127.0.0.1:{}/proxy", info.port)
                 .parse()
                 .map_err(|e| other(anyhow!("viewer URL: {e}")))?;
-            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+            viewer_sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
         }
+        let id = rerun::external::re_log_types::RecordingId::random();
+        let stream = |sinks: Vec<Box<dyn rerun::sink::LogSink>>| -> Result<_, Failure> {
+            let rec = rerun::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
+                .recording_id(id.clone())
+                .send_properties(true)
+                .recording_name(name)
+                .buffered()
+                .context("starting the recording")
+                .map_err(other)?;
+            // The wall clock would be the only thing in the recording that differs between
+            // two runs of one scenario and seed.
+            rec.set_log_time_enabled(false);
+            rec.set_sinks(sinks);
+            blueprint
+                .send(&rec, rerun::blueprint::BlueprintActivation::default())
+                .context("sending the blueprint")
+                .map_err(other)?;
+            Ok(rec)
+        };
         let file = if args.no_rrd {
             None
         } else {
@@ -156,44 +212,41 @@ impl Recording {
                 digitus::report::rrd_writer(std::io::BufWriter::with_capacity(1 << 20, f))
                     .with_context(|| format!("writing {}", partial.display()))
                     .map_err(other)?;
-            sinks.push(Box::new(sink));
-            Some((handle, partial, dir.join("recording.rrd")))
+            let rec = stream(vec![Box::new(sink)])?;
+            Some((rec, handle, partial, dir.join("recording.rrd")))
         };
-        if sinks.is_empty() {
+        let viewers = if viewer_sinks.is_empty() {
+            None
+        } else {
+            Some(stream(viewer_sinks)?)
+        };
+        let active = Active { file, viewers };
+        let streams = active.streams();
+        if streams.is_empty() {
             return Ok(None);
         }
-        let rec = rerun::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
-            .recording_name(name)
-            .buffered()
-            .context("starting the recording")
-            .map_err(other)?;
-        // The wall clock would be the only thing in the recording that differs between two
-        // runs of one scenario and seed.
-        rec.set_log_time_enabled(false);
-        rec.set_sinks(sinks);
-        blueprint
-            .send(&rec, rerun::blueprint::BlueprintActivation::default())
-            .context("sending the blueprint")
-            .map_err(other)?;
         install_handler();
         *ACTIVE
             .lock()
-            .map_err(|_| other(anyhow!("recording lock")))? = Some(Active {
-            rec: rec.clone(),
-            file,
-        });
-        Ok(Some(Recording { rec }))
+            .map_err(|_| other(anyhow!("recording lock")))? = Some(active);
+        Ok(Some(Recording { streams }))
     }
 
     /// Ends the recording: the footer written, the file in place. Returns its path.
     pub(crate) fn finish(self) -> Result<Option<PathBuf>, Failure> {
-        drop(self.rec);
+        drop(self.streams);
         let active = ACTIVE
             .lock()
             .map_err(|_| Failure::Other(anyhow!("recording lock")))?
             .take();
         match active {
-            Some(a) => a.finish().map_err(Failure::Other),
+            Some(a) => {
+                let f = a.finish().map_err(Failure::Other)?;
+                if let Some(w) = f.warning {
+                    eprintln!("warning: {w}");
+                }
+                Ok(f.file)
+            }
             None => Ok(None),
         }
     }

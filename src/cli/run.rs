@@ -97,7 +97,7 @@ pub(crate) fn log_recording(
     let Some(rec) = rec else {
         return Ok(None);
     };
-    digitus::report::record_run(rec.stream(), report, scene)
+    rec.each(|r| digitus::report::record_run(r, report, scene))
         .map_err(|e| Failure::Other(e.into()))?;
     rec.finish()
 }
