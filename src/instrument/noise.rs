@@ -81,5 +81,56 @@ pub fn quantise(p: DVec3, resolution_mm: f64) -> DVec3 {
     if resolution_mm <= 0.0 {
         return p;
     }
-    (p / resolution_mm).round() * resolution_mm
+    let q = p / resolution_mm;
+    DVec3::new(round(q.x), round(q.y), round(q.z)) * resolution_mm
+}
+
+/// `t.round()` (half away from zero) without the call: on the baseline x86-64 target `round`
+/// is a libm call, 1.3 % of a Monte-Carlo trial in the quantisation of every scanned point.
+/// Truncation by conversion, exact below 2⁵² (`a − f` is exact there); larger magnitudes are
+/// integers already.
+#[inline]
+pub(crate) fn round(t: f64) -> f64 {
+    let a = t.abs();
+    if !(a < 4_503_599_627_370_496.0) {
+        return t; // 2⁵² and above, infinities, NaN
+    }
+    let f = a as i64 as f64;
+    let r = if a - f >= 0.5 { f + 1.0 } else { f };
+    r.copysign(t)
+}
+
+#[cfg(test)]
+mod round_tests {
+    use super::round;
+
+    #[test]
+    fn round_is_std_round() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_497.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+        ];
+        let mut x = 0.987_654_321_f64;
+        for _ in 0..10_000 {
+            x = (x * 6151.0 + 0.713).fract() * 2e6 - 1e6;
+            values.push(x);
+            values.push(x.trunc() + 0.5);
+        }
+        for t in values {
+            assert_eq!(round(t).to_bits(), t.round().to_bits(), "{t}");
+        }
+        assert!(round(f64::NAN).is_nan());
+    }
 }

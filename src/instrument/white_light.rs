@@ -256,9 +256,7 @@ pub fn scan_white_light(
                 n = 1.0;
             }
             let colour = std::array::from_fn(|k| {
-                (sum[k] / n + colour_noise.sample(rng))
-                    .round()
-                    .clamp(0.0, 255.0) as u8
+                super::noise::round(sum[k] / n + colour_noise.sample(rng)).clamp(0.0, 255.0) as u8
             });
             out.points
                 .push(quantise(f.to_instrument(measured), cfg.resolution_mm));

@@ -54,7 +54,21 @@ impl<'a> Grid<'a> {
 }
 
 pub(crate) fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
-    p.map(|x| (x / radius).floor() as i64)
+    p.map(|x| floor_i64(x / radius))
+}
+
+/// `t.floor() as i64` without the call: on the baseline x86-64 target `floor` is a libm call
+/// (no SSE4.1 `roundsd`), 2 % of a Monte-Carlo trial through the grid keys. The conversion
+/// truncates towards zero; one less below zero where it truncated a fraction. Equal to
+/// `t.floor() as i64` for every t (the cast saturates, NaN gives 0, as there).
+#[inline]
+pub(crate) fn floor_i64(t: f64) -> i64 {
+    let i = t as i64;
+    if (i as f64) > t {
+        i.saturating_sub(1)
+    } else {
+        i
+    }
 }
 
 /// A cell key in one word, 21 bits per axis: cells 2²¹ apart (a kilometre at the radii used
@@ -64,4 +78,42 @@ pub(crate) fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
 pub(crate) fn pack(k: [i64; 3]) -> u64 {
     const M: i64 = (1 << 21) - 1;
     (((k[0] & M) as u64) << 42) | (((k[1] & M) as u64) << 21) | ((k[2] & M) as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor_i64;
+
+    #[test]
+    fn floor_i64_is_floor_then_cast() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0 - f64::EPSILON,
+            2.0_f64.powi(52) + 0.5,
+            -(2.0_f64.powi(53)),
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ];
+        let mut x = 0.123_456_789_f64;
+        for _ in 0..10_000 {
+            x = (x * 7919.0 + 0.317).fract() * 2000.0 - 1000.0;
+            values.push(x);
+            values.push(x.round());
+        }
+        for t in values {
+            assert_eq!(floor_i64(t), t.floor() as i64, "{t}");
+        }
+    }
 }

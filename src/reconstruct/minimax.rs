@@ -171,9 +171,14 @@ pub fn minimax_direction_2d(points: &[P2]) -> Result<(P2, f64), ReconstructError
     // Each edge direction is scored by the hull's true support across it (its farthest vertex
     // along the edge's normal), not by the distance of the edge's own line: an edge between two
     // nearly coincident points has a direction ruled by rounding, and its line need not support
-    // the hull. O(h²) in the hull size h (tens to a few hundred for a phalanx cloud).
+    // the hull. The farthest vertex is found by rotating calipers: going round the hull edge by
+    // edge, the vertex farthest along the edge's normal only moves forward, so one pass finds
+    // them all, O(h). (Scanning every vertex for every edge, O(h²), was a tenth of a
+    // white-light pose's fit; the brute-force oracle still checks the result.)
     let m = h.len();
+    let side = |v: &P2, d: &P2| v[0] * d[1] - v[1] * d[0];
     let mut best = (f64::INFINITY, [1.0, 0.0]);
+    let mut k: Option<usize> = None;
     for i in 0..m {
         let (a, b) = (h[i], h[(i + 1) % m]);
         let e = [b[0] - a[0], b[1] - a[1]];
@@ -182,10 +187,24 @@ pub fn minimax_direction_2d(points: &[P2]) -> Result<(P2, f64), ReconstructError
             continue;
         }
         let d = [e[0] / len, e[1] / len];
-        let support = h
-            .iter()
-            .map(|v| (v[0] * d[1] - v[1] * d[0]).abs())
-            .fold(0.0, f64::max);
+        // The support across d is max |side| over the hull; by its central symmetry, the
+        // maximum of −side, which a hill climb from the last edge's vertex reaches.
+        let mut j = match k {
+            Some(j) => j,
+            None => (0..m)
+                .max_by(|&x, &y| (-side(&h[x], &d)).total_cmp(&-side(&h[y], &d)))
+                .unwrap_or(0),
+        };
+        for _ in 0..m {
+            let next = (j + 1) % m;
+            if -side(&h[next], &d) >= -side(&h[j], &d) {
+                j = next;
+            } else {
+                break;
+            }
+        }
+        k = Some(j);
+        let support = side(&h[j], &d).abs();
         if support < best.0 {
             best = (support, d);
         }
