@@ -306,7 +306,8 @@ fn log_scanner(
         match s.fits.get(k).and_then(Option::as_ref) {
             Some(f) => {
                 let seg = fit_segments(f);
-                for (j, c) in cylinders(&seg, rerun::components::FillMode::Solid)
+                // Wireframes, so the points on the surface stay in sight.
+                for (j, c) in cylinders(&seg, rerun::components::FillMode::DenseWireframe)
                     .iter()
                     .enumerate()
                 {
