@@ -49,27 +49,23 @@ fn hull(mut pts: Vec<P2>) -> Vec<P2> {
 /// points along eight directions (Akl–Toussaint). For a phalanx's projection, a dense filled
 /// strip, this drops most points in O(n) before the O(n log n) sort.
 fn hull_candidates(pts: &[P2]) -> Vec<P2> {
-    const DIRS: [P2; 8] = [
-        [1.0, 0.0],
-        [1.0, 1.0],
-        [0.0, 1.0],
-        [-1.0, 1.0],
-        [-1.0, 0.0],
-        [-1.0, -1.0],
-        [0.0, -1.0],
-        [1.0, -1.0],
-    ];
-    // The extremes along all eight directions in one pass over the points.
-    let mut best = [(f64::NEG_INFINITY, pts[0]); 8];
-    for &p in pts {
-        for (b, d) in best.iter_mut().zip(&DIRS) {
-            let s = p[0] * d[0] + p[1] * d[1];
-            if s > b.0 {
-                *b = (s, p);
+    // The extremes along all eight directions in one pass over the points: the projections
+    // on (±1, 0), (±1, ±1), (0, ±1) are ±x, ±y, ±(x + y), ±(x − y) exactly, and only each
+    // extreme's index is carried (carrying the point with its value through eight blends
+    // per point was a tenth of a white-light pose's fit).
+    let mut value = [f64::NEG_INFINITY; 8];
+    let mut index = [0usize; 8];
+    for (i, p) in pts.iter().enumerate() {
+        let (x, y) = (p[0], p[1]);
+        let s = [x, x + y, y, y - x, -x, -x - y, -y, x - y];
+        for k in 0..8 {
+            if s[k] > value[k] {
+                value[k] = s[k];
+                index[k] = i;
             }
         }
     }
-    let mut poly: Vec<P2> = best.iter().map(|b| b.1).collect();
+    let mut poly: Vec<P2> = index.iter().map(|&i| pts[i]).collect();
     poly.dedup();
     while poly.len() > 1 && poly.first() == poly.last() {
         poly.pop();
