@@ -259,6 +259,7 @@ pub fn main() -> ExitCode {
             write,
         } => calibrate::run(&scenario, &target, out.as_deref(), restarts, rounds, write),
     };
+    recording::finish_abandoned();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(e)) => {
@@ -286,7 +287,9 @@ pub(crate) fn write_atomic(path: &std::path::Path, contents: &[u8]) -> anyhow::R
         std::process::id()
     ));
     std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    if let Err(e) = std::fs::rename(&tmp, path) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()));
+    }
     Ok(())
 }

@@ -127,6 +127,25 @@ fn install_handler() {
     });
 }
 
+/// Finishes a recording a command left unfinished (it failed on the way): what was logged is
+/// kept, footer and all.
+pub(crate) fn finish_abandoned() {
+    let active = ACTIVE.lock().ok().and_then(|mut a| a.take());
+    if let Some(a) = active {
+        match a.finish() {
+            Ok(f) => {
+                if let Some(w) = f.warning {
+                    eprintln!("warning: {w}");
+                }
+                if let Some(p) = f.file {
+                    eprintln!("finished {} (incomplete run)", p.display());
+                }
+            }
+            Err(e) => eprintln!("error: {e:#}"),
+        }
+    }
+}
+
 /// A recording in progress; [`Recording::finish`] ends it.
 pub(crate) struct Recording {
     streams: Vec<RecordingStream>,
