@@ -302,3 +302,27 @@ fn interrupted_study_leaves_a_complete_recording() {
         );
     }
 }
+
+#[test]
+fn a_failed_run_keeps_a_complete_recording_and_no_temporary_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = quick_with(tmp.path(), "s.toml", "");
+    let out = tmp.path().join("out");
+    // report.json cannot be written: a folder stands in its place.
+    std::fs::create_dir_all(out.join("report.json").join("x")).unwrap();
+    let run = digitus([
+        "run".as_ref(),
+        scenario.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("report.json"));
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+    assert!(complete(&out.join("recording.rrd")));
+}
