@@ -105,21 +105,7 @@ fn install_handler() {
         // Without a handler the default action of SIGINT still ends the process; a failure to
         // install one only costs the footer of an interrupted recording.
         let _ = ctrlc::set_handler(|| {
-            let active = ACTIVE.lock().ok().and_then(|mut a| a.take());
-            if let Some(a) = active {
-                match a.finish() {
-                    Ok(f) => {
-                        if let Some(w) = f.warning {
-                            eprintln!("warning: {w}");
-                        }
-                        match f.file {
-                            Some(p) => eprintln!("interrupted: finished {}", p.display()),
-                            None => eprintln!("interrupted: recording finished"),
-                        }
-                    }
-                    Err(e) => eprintln!("interrupted: {e:#}"),
-                }
-            } else {
+            if !finish_active("interrupted") {
                 eprintln!("interrupted");
             }
             std::process::exit(130);
@@ -127,23 +113,31 @@ fn install_handler() {
     });
 }
 
+/// Finishes the active recording, if there is one, saying so on stderr after `why`; whether
+/// there was one.
+fn finish_active(why: &str) -> bool {
+    let Some(a) = ACTIVE.lock().ok().and_then(|mut a| a.take()) else {
+        return false;
+    };
+    match a.finish() {
+        Ok(f) => {
+            if let Some(w) = f.warning {
+                eprintln!("warning: {w}");
+            }
+            match f.file {
+                Some(p) => eprintln!("{why}: finished {}", p.display()),
+                None => eprintln!("{why}: recording finished"),
+            }
+        }
+        Err(e) => eprintln!("{why}: {e:#}"),
+    }
+    true
+}
+
 /// Finishes a recording a command left unfinished (it failed on the way): what was logged is
 /// kept, footer and all.
 pub(crate) fn finish_abandoned() {
-    let active = ACTIVE.lock().ok().and_then(|mut a| a.take());
-    if let Some(a) = active {
-        match a.finish() {
-            Ok(f) => {
-                if let Some(w) = f.warning {
-                    eprintln!("warning: {w}");
-                }
-                if let Some(p) = f.file {
-                    eprintln!("finished {} (incomplete run)", p.display());
-                }
-            }
-            Err(e) => eprintln!("error: {e:#}"),
-        }
-    }
+    finish_active("the command failed");
 }
 
 /// A recording in progress; [`Recording::finish`] ends it.
