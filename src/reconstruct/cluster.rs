@@ -7,9 +7,7 @@
 //! fewer than `min_share` of the largest cluster's points are dropped, so a phalanx split in
 //! two by an occluding neighbour keeps both halves.
 
-use super::grid::{key, pack};
-
-type Cells = std::collections::HashMap<u64, usize, foldhash::fast::FixedState>;
+use super::grid::Cells;
 
 fn find(parent: &mut [usize], mut i: usize) -> usize {
     while parent[i] != i {
@@ -24,52 +22,28 @@ pub fn main_clusters(points: &[[f64; 3]], gap: f64, min_share: f64) -> Vec<bool>
     if points.is_empty() {
         return Vec::new();
     }
-    let mut cells = Cells::default();
-    let mut keys: Vec<[i64; 3]> = Vec::new();
-    let mut count: Vec<usize> = Vec::new();
-    let cell_of: Vec<usize> = points
-        .iter()
-        .map(|p| {
-            let k = key(p, gap);
-            let next = keys.len();
-            let c = *cells.entry(pack(k)).or_insert(next);
-            if c == next {
-                keys.push(k);
-                count.push(0);
-            }
-            count[c] += 1;
-            c
-        })
-        .collect();
-    let mut parent: Vec<usize> = (0..keys.len()).collect();
-    for (c, k) in keys.iter().enumerate() {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let Some(&o) = cells.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz])) else {
-                        continue;
-                    };
-                    let (a, b) = (find(&mut parent, c), find(&mut parent, o));
-                    if a != b {
-                        parent[a.max(b)] = a.min(b);
-                    }
-                }
+    let cells = Cells::new(points, gap);
+    let mut parent: Vec<usize> = (0..cells.len()).collect();
+    cells.for_each_block(|c, around| {
+        for &o in &around[1..] {
+            let (a, b) = (find(&mut parent, c), find(&mut parent, o));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
             }
         }
-    }
-    let mut size = vec![0usize; keys.len()];
-    for c in 0..keys.len() {
+    });
+    let mut size = vec![0usize; cells.len()];
+    for c in 0..cells.len() {
         let r = find(&mut parent, c);
-        size[r] += count[c];
+        size[r] += cells.members(c).len();
     }
     let largest = size.iter().copied().max().unwrap_or(0) as f64;
     let keep_root: Vec<bool> = size
         .iter()
         .map(|&s| s > 0 && s as f64 >= min_share * largest)
         .collect();
-    cell_of
-        .iter()
-        .map(|&c| keep_root[find(&mut parent, c)])
+    (0..points.len())
+        .map(|i| keep_root[find(&mut parent, cells.cell_of(i))])
         .collect()
 }
 

@@ -3,41 +3,40 @@
 //! outlier (the radius-outlier filter of point-cloud libraries). The table and the base leave
 //! white-light clouds by their colour class, before this.
 
-use std::collections::HashMap;
-
-use super::grid::{Grid, key, pack};
+use super::grid::Cells;
 
 /// For each point, whether it has at least `min_neighbours` other points within `radius`.
 ///
-/// A first pass counts the points in cells of radius/√3, whose diagonal is the radius: a point
-/// in such a cell with more than `min_neighbours` points has its neighbours without a
-/// distance test. Only the others are queried (in dense laser clouds, most points are settled
-/// by the count; the queries were the purge's time).
+/// Cells one radius wide: a point's neighbours lie in its cell's 3 × 3 × 3 block. Its own cell
+/// is searched first, and the search stops at the `min_neighbours`-th neighbour: in a dense
+/// cloud most points are settled within their own cell.
 pub fn radius_inliers(points: &[[f64; 3]], radius: f64, min_neighbours: usize) -> Vec<bool> {
-    let small = radius / 3f64.sqrt();
-    let mut counts: HashMap<u64, usize, foldhash::fast::FixedState> = HashMap::default();
-    let cells: Vec<u64> = points
-        .iter()
-        .map(|p| {
-            let k = pack(key(p, small));
-            *counts.entry(k).or_default() += 1;
-            k
-        })
-        .collect();
-    let grid = Grid::new(points, radius);
-    (0..points.len())
-        .map(|i| {
-            if counts[&cells[i]] > min_neighbours {
-                return true;
-            }
+    if min_neighbours == 0 || points.is_empty() {
+        return vec![true; points.len()];
+    }
+    let cells = Cells::new(points, radius);
+    let r2 = radius * radius;
+    let mut keep = vec![false; points.len()];
+    cells.for_each_block(|c, around| {
+        for &i in cells.members(c) {
+            let p = points[i];
             let mut count = 0usize;
-            grid.neighbours(i, |_| {
-                count += 1;
-                count < min_neighbours
-            });
-            count >= min_neighbours
-        })
-        .collect()
+            'search: for &o in around {
+                for &j in cells.members(o) {
+                    let q = points[j];
+                    let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+                    if j != i && d2 <= r2 {
+                        count += 1;
+                        if count >= min_neighbours {
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            keep[i] = count >= min_neighbours;
+        }
+    });
+    keep
 }
 
 #[cfg(test)]
@@ -45,7 +44,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_cell_count_shortcut_agrees_with_brute_force() {
+    fn radius_inliers_agree_with_brute_force() {
         use rand::{Rng, SeedableRng};
         for (seed, n, extent) in [(1u64, 3000, 5.0), (2, 3000, 20.0), (3, 500, 2.0)] {
             let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);

@@ -11,11 +11,7 @@
 //! query (some 300 distance tests per point at 0.8 mm) took half the pose's reconstruction
 //! time; the block sums are computed once per voxel.
 
-use std::collections::HashMap;
-
-use super::grid::{key, pack};
-
-type Packed<V> = HashMap<u64, V, foldhash::fast::FixedState>;
+use super::grid::Cells;
 
 /// The majority class of each point's voxel block; ties keep the point's own class.
 /// `classes[i] < n_classes` for every point; a `radius` of 0 turns the vote off.
@@ -28,44 +24,27 @@ pub fn majority_vote(
     if radius <= 0.0 || points.is_empty() {
         return classes.to_vec();
     }
-    let size = radius * 2.0 / 3.0;
     let nc = n_classes;
-    // Voxel → slot; per slot the class counts, then the block sums.
-    let mut slot: Packed<usize> = Packed::default();
-    let mut cells: Vec<[i64; 3]> = Vec::new();
-    let mut counts: Vec<u32> = Vec::new();
-    let point_slot: Vec<usize> = points
-        .iter()
-        .zip(classes)
-        .map(|(p, &c)| {
-            let k = key(p, size);
-            let s = *slot.entry(pack(k)).or_insert_with(|| {
-                cells.push(k);
-                counts.extend(std::iter::repeat_n(0, nc));
-                cells.len() - 1
-            });
-            counts[s * nc + c] += 1;
-            s
-        })
-        .collect();
+    let cells = Cells::new(points, radius * 2.0 / 3.0);
+    // Per cell the class counts, then the block sums.
+    let mut counts = vec![0u32; cells.len() * nc];
+    for (i, &c) in classes.iter().enumerate() {
+        counts[cells.cell_of(i) * nc + c] += 1;
+    }
     let mut block = vec![0u32; counts.len()];
-    for (s, k) in cells.iter().enumerate() {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(&o) = slot.get(&pack([k[0] + dx, k[1] + dy, k[2] + dz])) {
-                        for c in 0..nc {
-                            block[s * nc + c] += counts[o * nc + c];
-                        }
-                    }
-                }
+    cells.for_each_block(|s, around| {
+        let sum = &mut block[s * nc..(s + 1) * nc];
+        for &o in around {
+            for (b, &n) in sum.iter_mut().zip(&counts[o * nc..(o + 1) * nc]) {
+                *b += n;
             }
         }
-    }
-    point_slot
+    });
+    classes
         .iter()
-        .zip(classes)
-        .map(|(&s, &own)| {
+        .enumerate()
+        .map(|(i, &own)| {
+            let s = cells.cell_of(i);
             let sum = &block[s * nc..(s + 1) * nc];
             let (best, n) =
                 sum.iter().enumerate().fold(
