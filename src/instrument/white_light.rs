@@ -86,6 +86,45 @@ fn paint(cfg: &WhiteLight, b: Body) -> [f64; 3] {
     cfg.colours[b.index()].map(f64::from)
 }
 
+/// The pixels of a `cols` × `rows` grid within `reach` grid steps, along both axes, of a pixel
+/// that sees the finger (a phalanx or the base): the operator's crop. Two passes of a running
+/// count, so O(pixels) whatever the reach.
+fn crop(first: &[Option<Hit>], cols: usize, rows: usize, reach: usize) -> Vec<bool> {
+    let finger: Vec<bool> = first
+        .iter()
+        .map(|h| h.is_some_and(|h| h.body != Body::Table))
+        .collect();
+    // Whether any of `line(i)` for i in [k − reach, k + reach] is set, for each k < n.
+    let dilate = |n: usize, line: &dyn Fn(usize) -> bool, out: &mut dyn FnMut(usize, bool)| {
+        let mut count = 0usize;
+        for i in 0..n.min(reach) {
+            count += usize::from(line(i));
+        }
+        for k in 0..n {
+            if k + reach < n {
+                count += usize::from(line(k + reach));
+            }
+            out(k, count > 0);
+            if k >= reach {
+                count -= usize::from(line(k - reach));
+            }
+        }
+    };
+    let mut rowwise = vec![false; finger.len()];
+    for r in 0..rows {
+        dilate(cols, &|c| finger[r * cols + c], &mut |c, v| {
+            rowwise[r * cols + c] = v
+        });
+    }
+    let mut out = vec![false; finger.len()];
+    for c in 0..cols {
+        dilate(rows, &|r| rowwise[r * cols + c], &mut |r, v| {
+            out[r * cols + c] = v
+        });
+    }
+    out
+}
+
 /// Scans the posed finger from the rig.
 pub fn scan_white_light(
     cfg: &WhiteLight,
@@ -148,7 +187,7 @@ pub fn scan_white_light(
             }
         }
     }
-    let margin = 5.0;
+    let margin = cfg.crop_margin_mm.max(0.0);
     let half_w = 0.5 * cfg.field_of_view_mm;
     let half_h = half_w * cfg.pixels[1] as f64 / cfg.pixels[0] as f64;
     let x0 = (lo[0] - margin).max(-half_w);
@@ -182,6 +221,7 @@ pub fn scan_white_light(
         })
         .collect();
     out.rays += first.len();
+    let cropped = crop(&first, cols, ny + 1, (margin / pitch).floor() as usize);
     // A pixel whose eight grid neighbours see its own body lies farther than the colour band
     // from any edge (the band is narrower than the grid pitch): its mixed-colour rays would
     // all see that body, so they are not cast (their random draws still are, to keep the
@@ -200,10 +240,13 @@ pub fn scan_white_light(
         let y = y0 + iy as f64 * pitch;
         for ix in 0..=nx {
             let x = x0 + ix as f64 * pitch;
-            let dir = ray_through(x, y);
             let Some(hit) = first[iy * cols + ix] else {
                 continue;
             };
+            if !cropped[iy * cols + ix] {
+                continue;
+            }
+            let dir = ray_through(x, y);
             let inside = interior(ix, iy, hit.body);
             // The second camera must see the same surface point from its side.
             let to2 = c2 - hit.point;
@@ -269,12 +312,17 @@ pub fn scan_white_light(
             });
         }
     }
-    // Background clutter scattered through the region of interest at table depth.
+    // Background clutter scattered through the cropped region at table depth.
+    let kept: Vec<usize> = (0..cropped.len()).filter(|&i| cropped[i]).collect();
     let extra = (cfg.background_fraction.max(0.0) * out.points.len() as f64).round() as usize;
     for _ in 0..extra {
+        if kept.is_empty() {
+            break;
+        }
+        let i = kept[rng.random_range(0..kept.len())];
         let p = DVec3::new(
-            rng.random_range(x0..x1),
-            rng.random_range(y0..y1),
+            x0 + ((i % cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
+            y0 + ((i / cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
             wd + rng.random_range(-20.0..20.0),
         );
         out.points.push(quantise(p, cfg.resolution_mm));
@@ -287,4 +335,51 @@ pub fn scan_white_light(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn hit(body: Body) -> Option<Hit> {
+        Some(Hit {
+            point: DVec3::ZERO,
+            normal: DVec3::Z,
+            distance: 1.0,
+            body,
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn the_crop_keeps_the_pixels_near_the_finger(
+            cols in 1usize..12,
+            rows in 1usize..12,
+            reach in 0usize..6,
+            seed in 0u64..1000,
+        ) {
+            use rand::{Rng, SeedableRng};
+            let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+            let first: Vec<Option<Hit>> = (0..cols * rows)
+                .map(|_| match r.random_range(0..10) {
+                    0 => hit(Body::Medial),
+                    1 => hit(Body::Base),
+                    2 => None,
+                    _ => hit(Body::Table),
+                })
+                .collect();
+            let kept = crop(&first, cols, rows, reach);
+            for k in 0..cols * rows {
+                let (c, rw) = ((k % cols) as i64, (k / cols) as i64);
+                let near = (0..cols * rows).any(|j| {
+                    let (cj, rj) = ((j % cols) as i64, (j / cols) as i64);
+                    (cj - c).abs() <= reach as i64
+                        && (rj - rw).abs() <= reach as i64
+                        && first[j].is_some_and(|h| h.body != Body::Table)
+                });
+                prop_assert_eq!(kept[k], near, "pixel {}", k);
+            }
+        }
+    }
 }

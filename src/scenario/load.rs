@@ -551,6 +551,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
         ("white_light.frame_jitter_deg", w.frame_jitter_deg),
         ("white_light.frame_jitter_mm", w.frame_jitter_mm),
         ("white_light.background_fraction", w.background_fraction),
+        ("white_light.crop_margin_mm", w.crop_margin_mm),
     ] {
         nonneg(k, v);
     }

@@ -411,6 +411,11 @@ pub struct WhiteLight {
     pub outlier_range_mm: f64,
     /// Share of background points scattered over the field of view (table texture, spray).
     pub background_fraction: f64,
+    /// The background the delivered cloud keeps around the finger (phalanges and base), on the
+    /// image plane at the working distance: the operator's crop of the scan. A pixel stays if
+    /// a finger pixel lies within this distance along both image axes (a square structuring
+    /// element); the scanned region is the finger's bounding box plus this margin.
+    pub crop_margin_mm: f64,
     /// Quantisation of the coordinates. §3.1: 0.1 mm.
     pub resolution_mm: f64,
     /// Width of the mixed-colour band along every edge of the image, pixels.
@@ -439,6 +444,7 @@ impl Default for WhiteLight {
             outlier_fraction: 0.001,
             outlier_range_mm: 3.0,
             background_fraction: 0.0,
+            crop_margin_mm: 5.0,
             resolution_mm: 0.1,
             edge_band_px: 1.5,
             colour_noise: 6.0,
