@@ -10,9 +10,9 @@ use crate::scenario::Scenario;
 
 use super::error::InstrumentError;
 use super::frame::InstrumentFrame;
-use super::laser::{LaserScan, scan_laser};
+use super::laser::{LaserScan, scan_laser, scan_laser_points};
 use super::scene::Scene;
-use super::white_light::{ColourScan, WhiteLightRig, scan_white_light};
+use super::white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
 
 /// A laser run: truth of its sweep, the arm's frame and one scan per pose.
 pub struct LaserRun {
@@ -140,7 +140,7 @@ pub fn acquire_laser_clouds(
     let frame = laser_frame(s, seed);
     let cfg = &s.instruments.laser;
     let (truth, clouds) = acquire(s, seed, "laser", None, |scene, r| {
-        scan_laser(cfg, scene, &frame, r).map(|scan| scan.clouds_mm())
+        scan_laser_points(cfg, scene, &frame, r).map(|scan| scan.clouds_mm())
     })?;
     Ok((truth, frame, clouds))
 }
@@ -161,7 +161,7 @@ pub fn acquire_white_light_clouds(
     let rig = white_light_rig(s, seed)?;
     let cfg = &s.instruments.white_light;
     let (truth, clouds) = acquire(s, seed, "white_light", None, |scene, r| {
-        scan_white_light(cfg, scene, &rig, r).map(|scan| (scan.points_mm(), scan.colours))
+        scan_white_light_points(cfg, scene, &rig, r).map(|scan| (scan.points_mm(), scan.colours))
     })?;
     Ok((truth, rig, clouds))
 }

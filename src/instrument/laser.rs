@@ -80,6 +80,28 @@ pub fn scan_laser(
     frame: &InstrumentFrame,
     rng: &mut impl Rng,
 ) -> Result<LaserScan, InstrumentError> {
+    scan(cfg, scene, frame, rng, true)
+}
+
+/// [`scan_laser`] without the per-point truth (`truth` left empty), the same points from the
+/// same draws: what a run that only reconstructs needs. The truth (four vectors a point) was a
+/// 10 MB allocation per pose of paper.toml.
+pub fn scan_laser_points(
+    cfg: &LaserArm,
+    scene: &Scene,
+    frame: &InstrumentFrame,
+    rng: &mut impl Rng,
+) -> Result<LaserScan, InstrumentError> {
+    scan(cfg, scene, frame, rng, false)
+}
+
+fn scan(
+    cfg: &LaserArm,
+    scene: &Scene,
+    frame: &InstrumentFrame,
+    rng: &mut impl Rng,
+    keep_truth: bool,
+) -> Result<LaserScan, InstrumentError> {
     check_laser(cfg, scene)?;
     let noise = RangeNoise::new(
         cfg.range_noise_mm,
@@ -99,6 +121,16 @@ pub fn scan_laser(
         let e2 = a.cross(e1).normalize();
         let margin = cfg.hinge_band_mm + 1.0;
         let n_lines = ((ax.length() + 2.0 * margin) / cfg.line_pitch_mm).ceil() as usize;
+        // At most one point a ray: no reallocation as the cloud grows (capped, so that an
+        // absurd pitch grows the vector instead of reserving beyond memory).
+        let most = (cfg.passes as usize)
+            .saturating_mul(n_lines + 1)
+            .saturating_mul(2 * n_points.max(0) as usize + 1)
+            .min(1 << 22);
+        clouds[j].reserve(most);
+        if keep_truth {
+            truth[j].reserve(most);
+        }
         for k in 0..cfg.passes {
             let phi = std::f64::consts::TAU * k as f64 / cfg.passes as f64;
             let n = e1 * phi.cos() + e2 * phi.sin();
@@ -126,6 +158,9 @@ pub fn scan_laser(
                     };
                     let p = quantise(frame.to_instrument(measured), cfg.resolution_mm);
                     clouds[j].push(p);
+                    if !keep_truth {
+                        continue;
+                    }
                     truth[j].push(PointTruth {
                         hit: hit.point,
                         normal: hit.normal,

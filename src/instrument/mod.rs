@@ -22,10 +22,10 @@ pub use acquire::{
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
 pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
-pub use laser::{LaserScan, PointTruth, check_laser, scan_laser};
+pub use laser::{LaserScan, PointTruth, check_laser, scan_laser, scan_laser_points};
 pub use ply::{PlyCloud, read_ply, write_ply};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
-pub use white_light::{ColourScan, WhiteLightRig, scan_white_light};
+pub use white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
 
 /// Which instrument, by its scenario and command-line name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -132,6 +132,27 @@ pub fn scan_white_light(
     rig: &WhiteLightRig,
     rng: &mut impl Rng,
 ) -> Result<ColourScan, InstrumentError> {
+    scan(cfg, scene, rig, rng, true)
+}
+
+/// [`scan_white_light`] without the per-point truth (`truth` left empty), the same points and
+/// colours from the same draws.
+pub fn scan_white_light_points(
+    cfg: &WhiteLight,
+    scene: &Scene,
+    rig: &WhiteLightRig,
+    rng: &mut impl Rng,
+) -> Result<ColourScan, InstrumentError> {
+    scan(cfg, scene, rig, rng, false)
+}
+
+fn scan(
+    cfg: &WhiteLight,
+    scene: &Scene,
+    rig: &WhiteLightRig,
+    rng: &mut impl Rng,
+    keep_truth: bool,
+) -> Result<ColourScan, InstrumentError> {
     if cfg.pixel_step == 0 || cfg.pixels[0] == 0 || cfg.pixels[1] == 0 {
         return Err(InstrumentError::NoRays {
             instrument: "white_light",
@@ -221,6 +242,13 @@ pub fn scan_white_light(
         })
         .collect();
     out.rays += first.len();
+    // At most one point a pixel: no reallocation as the cloud grows (capped).
+    let most = first.len().min(1 << 22);
+    out.points.reserve(most);
+    out.colours.reserve(most);
+    if keep_truth {
+        out.truth.reserve(most);
+    }
     let cropped = crop(&first, cols, ny + 1, (margin / pitch).floor() as usize);
     // A pixel whose eight grid neighbours see its own body lies farther than the colour band
     // from any edge (the band is narrower than the grid pitch): its mixed-colour rays would
@@ -304,6 +332,9 @@ pub fn scan_white_light(
             out.points
                 .push(quantise(f.to_instrument(measured), cfg.resolution_mm));
             out.colours.push(colour);
+            if !keep_truth {
+                continue;
+            }
             out.truth.push(PointTruth {
                 hit: hit.point,
                 normal: hit.normal,
@@ -327,6 +358,9 @@ pub fn scan_white_light(
         );
         out.points.push(quantise(p, cfg.resolution_mm));
         out.colours.push(cfg.colours[4]);
+        if !keep_truth {
+            continue;
+        }
         out.truth.push(PointTruth {
             hit: f.to_base(p),
             normal: DVec3::Z,
