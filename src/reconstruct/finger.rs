@@ -277,7 +277,10 @@ impl Problem<'_> {
         (g, gp)
     }
 
-    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
+    /// The normal equations at x, and the cost at x (`cost_at`, bit for bit: the same
+    /// residuals summed in the same order).
+    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+        let mut cost = 0.0;
         let a = self.param.axes(x);
         let n = self.param.len();
         let (g, gp) = self.axis_derivatives(x);
@@ -316,8 +319,10 @@ impl Problem<'_> {
             );
             let mut m6 = [0.0f64; 21];
             let mut v6 = [0.0f64; 6];
+            let mut sum = CostSum::new(loss);
             for p in self.clouds[j] {
                 let (e, gh, gd) = tube_residual(p, &h, &d, l, radius);
+                sum.add(e);
                 // IRLS: the weight scales the row's outer product and its residual term.
                 let w = loss.weight(e);
                 let g = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
@@ -331,6 +336,7 @@ impl Problem<'_> {
                     }
                 }
             }
+            cost += sum.total();
             let mut full = [[0.0f64; 6]; 6];
             let mut idx = 0;
             for r in 0..6 {
@@ -365,12 +371,15 @@ impl Problem<'_> {
         }
         if self.penalty > 0.0 {
             let all: Vec<usize> = (0..n).collect();
-            for (r, v) in self.penalties(&a).into_iter().enumerate() {
+            let penalties = self.penalties(&a);
+            for (r, &v) in penalties.iter().enumerate() {
                 let row: Vec<f64> = (0..n).map(|k| gp[(r, k)]).collect();
                 accumulate(jtj, jtr, &all, &row, v);
             }
+            cost += penalties.iter().map(|v| v * v).sum::<f64>();
         }
         symmetrise(jtj);
+        cost
     }
 }
 
@@ -386,6 +395,14 @@ impl NormalProblem for Problem<'_> {
             + if self.penalty > 0.0 { PENALTIES } else { 0 }
     }
     fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
+        self.assemble(x, jtj, jtr);
+    }
+    fn normal_equations_and_cost(
+        &self,
+        x: &[f64],
+        jtj: &mut DMatrix<f64>,
+        jtr: &mut DVector<f64>,
+    ) -> f64 {
         self.assemble(x, jtj, jtr)
     }
 }
@@ -476,6 +493,7 @@ fn solve_once(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::LossKind;
 
     #[test]
     fn tube_gradients_match_finite_differences() {
@@ -519,6 +537,68 @@ mod tests {
         ] {
             let (e, _, _) = tube_residual(&p, &h, &d, 20.0, 4.0);
             assert_eq!(tube_distance(&p, &h, &d, 20.0, 4.0), e);
+        }
+    }
+
+    #[test]
+    fn the_cost_of_the_normal_equation_pass_is_the_cost() {
+        // Points scattered about three tubes (some beyond the hinges, some far off): the cost
+        // the assembly takes on the way must be `cost_at`'s, bit for bit, for both methods.
+        let start = Axes {
+            hinge: [
+                V3::zeros(),
+                V3::new(40.0, 0.0, 0.0),
+                V3::new(60.0, 10.0, 0.0),
+            ],
+            dir: [
+                V3::x(),
+                V3::new(0.9, 0.44, 0.0).normalize(),
+                V3::new(0.3, 0.95, 0.05).normalize(),
+            ],
+        };
+        let length = [40.0, 25.0, 20.0];
+        let mut k = 0.123_f64;
+        let mut next = || {
+            k = (k * 7919.0 + 0.317).fract();
+            k
+        };
+        let clouds: Vec<Vec<V3>> = (0..3)
+            .map(|j| {
+                let [e1, e2] = perpendiculars(start.dir[j]);
+                (0..500)
+                    .map(|_| {
+                        let t = (next() * 1.2 - 0.1) * length[j];
+                        let a = next() * std::f64::consts::TAU;
+                        let r = 8.0 + (next() - 0.5) * if next() < 0.05 { 6.0 } else { 0.1 };
+                        start.hinge[j] + start.dir[j] * t + (e1 * a.cos() + e2 * a.sin()) * r
+                    })
+                    .collect()
+            })
+            .collect();
+        for method in [FitMethod::Paper, FitMethod::Chain] {
+            for kind in [LossKind::Squared, LossKind::Cauchy] {
+                let problem = Problem {
+                    clouds: [&clouds[0], &clouds[1], &clouds[2]],
+                    radius: [8.0; 3],
+                    length,
+                    loss: [RobustLoss { kind, scale: 0.1 }; 3],
+                    param: Param::new(method, &start, length),
+                    penalty: if method == FitMethod::Paper {
+                        30.0
+                    } else {
+                        0.0
+                    },
+                    mean_length: 85.0 / 3.0,
+                };
+                let n = problem.param.len();
+                for scale in [0.0, 1e-3, 0.05] {
+                    let x: Vec<f64> = (0..n).map(|i| scale * (i as f64 - 3.0)).collect();
+                    let mut jtj = DMatrix::zeros(n, n);
+                    let mut jtr = DVector::zeros(n);
+                    let with = problem.normal_equations_and_cost(&x, &mut jtj, &mut jtr);
+                    assert_eq!(with, problem.cost(&x), "{method:?} {kind:?} at {scale}");
+                }
+            }
         }
     }
 

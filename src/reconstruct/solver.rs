@@ -25,6 +25,18 @@ pub(crate) trait NormalProblem {
     /// Adds JᵀWJ and JᵀWr at x to `jtj` and `jtr` (both zeroed by the caller); W holds the
     /// loss weights (1 for plain least squares).
     fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>);
+    /// [`normal_equations`](NormalProblem::normal_equations) and the cost at the same x. A
+    /// problem that can take the cost in the same pass over its points overrides this; the
+    /// cost must equal `cost(x)` bit for bit.
+    fn normal_equations_and_cost(
+        &self,
+        x: &[f64],
+        jtj: &mut DMatrix<f64>,
+        jtr: &mut DVector<f64>,
+    ) -> f64 {
+        self.normal_equations(x, jtj, jtr);
+        self.cost(x)
+    }
 }
 
 /// How a minimisation ended.
@@ -58,14 +70,20 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
     let mut nu = 2.0;
     let mut termination = "iteration limit";
     let mut converged = false;
-    let mut cost = p.cost(&x);
-    let mut evaluations = 1;
+    let mut cost = f64::NAN;
+    let mut evaluations = 0;
     let mut iterations = 0;
     'outer: while iterations < MAX_ITERATIONS {
         iterations += 1;
         jtj.fill(0.0);
         jtr.fill(0.0);
-        p.normal_equations(&x, &mut jtj, &mut jtr);
+        if iterations == 1 {
+            // The start's cost with its normal equations (after that, each accepted step's
+            // cost comes from its trial evaluation).
+            cost = p.normal_equations_and_cost(&x, &mut jtj, &mut jtr);
+        } else {
+            p.normal_equations(&x, &mut jtj, &mut jtr);
+        }
         evaluations += 1;
         if !cost.is_finite() {
             termination = "non-finite residuals";
