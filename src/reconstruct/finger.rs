@@ -540,11 +540,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_cost_of_the_normal_equation_pass_is_the_cost() {
-        // Points scattered about three tubes (some beyond the hinges, some far off): the cost
-        // the assembly takes on the way must be `cost_at`'s, bit for bit, for both methods.
-        let start = Axes {
+    /// Three axes of a bent finger in one plane, hinge to hinge for lengths 40 and 25.
+    fn bent_start() -> Axes {
+        Axes {
             hinge: [
                 V3::zeros(),
                 V3::new(40.0, 0.0, 0.0),
@@ -555,7 +553,14 @@ mod tests {
                 V3::new(0.9, 0.44, 0.0).normalize(),
                 V3::new(0.3, 0.95, 0.05).normalize(),
             ],
-        };
+        }
+    }
+
+    #[test]
+    fn the_cost_of_the_normal_equation_pass_is_the_cost() {
+        // Points scattered about three tubes (some beyond the hinges, some far off): the cost
+        // the assembly takes on the way must be `cost_at`'s, bit for bit, for both methods.
+        let start = bent_start();
         let length = [40.0, 25.0, 20.0];
         let mut k = 0.123_f64;
         let mut next = || {
@@ -604,18 +609,7 @@ mod tests {
 
     #[test]
     fn the_chain_map_is_coplanar_and_continuous() {
-        let start = Axes {
-            hinge: [
-                V3::zeros(),
-                V3::new(40.0, 0.0, 0.0),
-                V3::new(60.0, 10.0, 0.0),
-            ],
-            dir: [
-                V3::x(),
-                V3::new(0.9, 0.44, 0.0).normalize(),
-                V3::new(0.3, 0.95, 0.05).normalize(),
-            ],
-        };
+        let start = bent_start();
         let p = Param::new(FitMethod::Chain, &start, [40.0, 25.0, 20.0]);
         let a = p.axes(&[0.1, -0.2, 0.3, 0.05, -0.02, 0.1, 0.2, -0.1]);
         let n = a.dir[0].cross(&a.dir[1]).normalize();
