@@ -46,13 +46,16 @@ impl Cells {
 
     /// `new`, with the three-word keys forced when `wide` (for the tests).
     fn binned(points: &[[f64; 3]], size: f64, wide: bool) -> Cells {
-        // The key's floor is monotonic: the extreme cells are the extreme points' cells.
+        // The key's floor is monotonic: the extreme cells are the extreme points' cells. A NaN
+        // coordinate has key 0, as 0.0 has (the pipeline rejects NaN first; the functions
+        // built on these cells still give every point a cell).
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for p in points {
             for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
+                let x = if p[a].is_nan() { 0.0 } else { p[a] };
+                lo[a] = lo[a].min(x);
+                hi[a] = hi[a].max(x);
             }
         }
         let (lo, hi) = (key(&lo, size), key(&hi, size));
@@ -296,6 +299,18 @@ mod tests {
                 prop_assert_eq!((0..c.len()).map(|k| c.members(k).len()).sum::<usize>(), pts.len());
             }
         }
+    }
+
+    #[test]
+    fn nan_coordinates_fall_in_the_cell_of_zero() {
+        let pts = [
+            [f64::NAN, 5.0, 5.0],
+            [5.2, 5.1, 5.0],
+            [5.0, 5.0, 5.0],
+            [5.1, f64::NAN, 5.2],
+        ];
+        let c = Cells::new(&pts, 0.5);
+        assert_eq!(blocks(&c), brute_blocks(&pts, 0.5));
     }
 
     #[test]
