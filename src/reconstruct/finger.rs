@@ -277,9 +277,15 @@ impl Problem<'_> {
         (g, gp)
     }
 
-    /// The normal equations at x, and the cost at x (`cost_at`, bit for bit: the same
-    /// residuals summed in the same order).
-    fn assemble(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) -> f64 {
+    /// The normal equations at x, and with `COST` the cost at x (`cost_at`, bit for bit: the
+    /// same residuals summed in the same order; NaN without). Only the first pass of a fit
+    /// needs the cost: the sum is left out of the others' loop over the points.
+    fn assemble<const COST: bool>(
+        &self,
+        x: &[f64],
+        jtj: &mut DMatrix<f64>,
+        jtr: &mut DVector<f64>,
+    ) -> f64 {
         let mut cost = 0.0;
         let a = self.param.axes(x);
         let n = self.param.len();
@@ -322,7 +328,9 @@ impl Problem<'_> {
             let mut sum = CostSum::new(loss);
             for p in self.clouds[j] {
                 let (e, gh, gd) = tube_residual(p, &h, &d, l, radius);
-                sum.add(e);
+                if COST {
+                    sum.add(e);
+                }
                 // IRLS: the weight scales the row's outer product and its residual term.
                 let w = loss.weight(e);
                 let g = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
@@ -379,7 +387,7 @@ impl Problem<'_> {
             cost += penalties.iter().map(|v| v * v).sum::<f64>();
         }
         symmetrise(jtj);
-        cost
+        if COST { cost } else { f64::NAN }
     }
 }
 
@@ -395,7 +403,7 @@ impl NormalProblem for Problem<'_> {
             + if self.penalty > 0.0 { PENALTIES } else { 0 }
     }
     fn normal_equations(&self, x: &[f64], jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>) {
-        self.assemble(x, jtj, jtr);
+        self.assemble::<false>(x, jtj, jtr);
     }
     fn normal_equations_and_cost(
         &self,
@@ -403,7 +411,7 @@ impl NormalProblem for Problem<'_> {
         jtj: &mut DMatrix<f64>,
         jtr: &mut DVector<f64>,
     ) -> f64 {
-        self.assemble(x, jtj, jtr)
+        self.assemble::<true>(x, jtj, jtr)
     }
 }
 
