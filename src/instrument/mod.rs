@@ -2,8 +2,8 @@
 //! see the finger as the paper's instruments did (§3.1–3.2, §5), defects included.
 //!
 //! Units here are mm (clouds are delivered in mm, in each instrument's own frame). Rays are
-//! cast against the posed finger: rapier's own collider shapes (parry cylinders) placed where
-//! the physics stage left each body, plus the table as a half-space.
+//! cast against the posed finger: the phalanx and base cylinders placed where the physics stage
+//! left each body, plus the table as a half-space.
 
 mod acquire;
 mod error;

@@ -1,6 +1,6 @@
 //! The posed finger as the instruments see it: the three phalanx cylinders and the base (the
-//! shapes of the rapier colliders, placed where the physics stage left them) and the table as
-//! a plane. Rays are tested against the five shapes directly: with so few shapes a BVH would
+//! mechanism's lengths and radii, placed at the link poses the physics stage left) and the
+//! table as a plane. Rays are tested against the five shapes directly: with so few shapes a BVH would
 //! only add work.
 //!
 //! The ray–cylinder test is written out analytically rather than calling parry's

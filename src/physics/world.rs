@@ -5,9 +5,12 @@
 //! angles at every step ([`Mechanism::tendon_torques`]) and applied as equal and opposite
 //! torques on the two bodies of each hinge.
 //!
-//! The colliders take part in no contact: cylinders that meet at a point hinge overlap as soon
-//! as the joint flexes (the real phalanges are shaped to clear each other). They exist for the
-//! instruments to cast rays against.
+//! The world holds no colliders. The phalanges take part in no contact (cylinders that meet at
+//! a point hinge overlap as soon as the joint flexes; the real phalanges are shaped to clear
+//! each other), the masses come from the mechanism, and the instruments cast their rays
+//! against their own closed-form shapes placed at the link poses (`instrument::Scene`). The
+//! colliders the first version carried did nothing but cost their AABB and broad-phase
+//! updates at every step.
 
 use rapier3d_f64::math::{Rotation, Vector};
 use rapier3d_f64::prelude::*;
@@ -26,8 +29,6 @@ pub struct FingerWorld {
     pub world: PhysicsWorld,
     pub base: RigidBodyHandle,
     pub links: [RigidBodyHandle; 3],
-    /// Colliders of the base and of the three phalanges, in that order.
-    pub colliders: [ColliderHandle; 4],
     joints: [MultibodyJointHandle; 3],
     mech: Mechanism,
     /// Numerical dashpot in series with the actuator tendon, N·s/m (see [`FingerWorld::new`]).
@@ -59,20 +60,10 @@ impl FingerWorld {
         // 2.4× faster than 16 substeps of one, with the same settled poses (ARCHITECTURE.md).
         world.integration_parameters.num_solver_iterations = 4;
         world.integration_parameters.num_internal_pgs_iterations = 4;
-        let along_x = Vector::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
 
         let base = world.insert_body(RigidBodyBuilder::fixed());
-        let base_collider = world.insert_collider(
-            ColliderBuilder::cylinder(0.5 * mech.base_length, mech.base_radius)
-                .rotation(along_x)
-                .translation(Vector::new(-0.5 * mech.base_length, 0.0, 0.0))
-                .collision_groups(InteractionGroups::none())
-                .density(0.0),
-            Some(base),
-        );
 
         let mut links = Vec::with_capacity(3);
-        let mut colliders = vec![base_collider];
         let mut x = 0.0;
         for j in 0..3 {
             let (l, r, m) = (mech.lengths[j], mech.radii[j], mech.masses[j]);
@@ -89,15 +80,7 @@ impl FingerWorld {
                     .additional_mass_properties(props)
                     .can_sleep(false),
             );
-            let c = world.insert_collider(
-                ColliderBuilder::cylinder(0.5 * l, r)
-                    .rotation(along_x)
-                    .collision_groups(InteractionGroups::none())
-                    .density(0.0),
-                Some(body),
-            );
             links.push(body);
-            colliders.push(c);
             x += l;
         }
         let links: [RigidBodyHandle; 3] = [links[0], links[1], links[2]];
@@ -127,7 +110,6 @@ impl FingerWorld {
             world,
             base,
             links,
-            colliders: [colliders[0], colliders[1], colliders[2], colliders[3]],
             joints,
             mech: mech.clone(),
             tendon_damping: 0.0,
