@@ -616,6 +616,92 @@ mod tests {
     }
 
     #[test]
+    fn a_fit_that_stops_on_its_geometric_tail_is_within_noise_of_the_optimum() {
+        // White-light-like clouds: the half of each tube facing −z, Gaussian noise, 2 %
+        // outliers, a Cauchy loss, a start a few standard errors off. Wherever the solver stops
+        // (the geometric-tail test included), a second minimisation from there moves the
+        // parameters by less than 0.15 standard errors (Mahalanobis length² ≤ 0.0225·σ̂²).
+        use rand::Rng;
+        use rand_distr::{Distribution, Normal};
+        // A finger that the chain can hold: plane z = 0, hinges continuous.
+        let length = [40.0, 25.0, 20.0];
+        let dir =
+            [0.0f64, 30.0, 70.0].map(|a| V3::new(a.to_radians().cos(), a.to_radians().sin(), 0.0));
+        let mut hinge = [V3::zeros(); 3];
+        for j in 1..3 {
+            hinge[j] = hinge[j - 1] + dir[j - 1] * length[j - 1];
+        }
+        let truth = Axes { hinge, dir };
+        let mut tails = 0;
+        for seed in 0..6u64 {
+            let mut r = crate::rng::stream(seed, "test/finger-tail", 0);
+            let noise = Normal::new(0.0, 0.03).unwrap();
+            let clouds: Vec<Vec<V3>> = (0..3)
+                .map(|j| {
+                    let [e1, e2] = perpendiculars(truth.dir[j]);
+                    (0..1500)
+                        .map(|_| {
+                            let t = r.random_range(0.05..0.95) * length[j];
+                            let a = r.random_range(0.0..std::f64::consts::TAU);
+                            let radial = e1 * a.cos() + e2 * a.sin();
+                            let radial = if radial.z > 0.0 { -radial } else { radial };
+                            let e = if r.random_range(0.0..1.0) < 0.02 {
+                                r.random_range(-3.0..3.0)
+                            } else {
+                                noise.sample(&mut r)
+                            };
+                            truth.hinge[j] + truth.dir[j] * t + radial * (8.0 + e)
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut start = truth;
+            for j in 0..3 {
+                start.hinge[j] += V3::new(0.5, -0.4, 0.3) * (j as f64 + 1.0);
+                start.dir[j] = (start.dir[j] + V3::new(0.0, 0.02, -0.03)).normalize();
+            }
+            for method in [FitMethod::Paper, FitMethod::Chain] {
+                let problem = Problem {
+                    clouds: [&clouds[0], &clouds[1], &clouds[2]],
+                    radius: [8.0; 3],
+                    length,
+                    loss: [RobustLoss {
+                        kind: LossKind::Cauchy,
+                        scale: 0.09,
+                    }; 3],
+                    param: Param::new(method, &start, length),
+                    penalty: if method == FitMethod::Paper {
+                        (4500.0f64).sqrt()
+                    } else {
+                        0.0
+                    },
+                    mean_length: 85.0 / 3.0,
+                };
+                let n = problem.param.len();
+                let (x1, first) = minimise(&problem, vec![0.0; n]);
+                assert!(first.converged, "{method:?} seed {seed}: {first:?}");
+                tails += (first.termination == "geometric tail within 0.1 standard error") as usize;
+
+                let (x2, second) = minimise(&problem, x1.clone());
+                let mut jtj = DMatrix::zeros(n, n);
+                let mut jtr = DVector::zeros(n);
+                problem.normal_equations(&x2, &mut jtj, &mut jtr);
+                let d = DVector::from_iterator(n, x1.iter().zip(&x2).map(|(a, b)| a - b));
+                let length2 = d.dot(&(&jtj * &d));
+                let sigma2 = second.cost / (problem.rows() - n) as f64;
+                assert!(
+                    length2 <= 0.0225 * sigma2,
+                    "{method:?} seed {seed}: stopped {:.3} standard errors from the optimum ({})",
+                    (length2 / sigma2).sqrt(),
+                    first.termination
+                );
+            }
+        }
+        // The test must see the rule at work.
+        assert!(tails > 0, "no fit stopped on its geometric tail");
+    }
+
+    #[test]
     fn the_chain_map_is_coplanar_and_continuous() {
         let start = bent_start();
         let p = Param::new(FitMethod::Chain, &start, [40.0, 25.0, 20.0]);

@@ -73,6 +73,10 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
     let mut cost = f64::NAN;
     let mut evaluations = 0;
     let mut iterations = 0;
+    // The predicted reductions of the last two accepted steps and the gain ratio of the last
+    // (for the geometric-tail test).
+    let mut last_predicted = [f64::NAN; 2];
+    let mut last_rho = f64::NAN;
     'outer: while iterations < MAX_ITERATIONS {
         iterations += 1;
         jtj.fill(0.0);
@@ -143,13 +147,42 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
                 // further iterations cannot change the result at any precision the data hold.
                 // (Only where the residuals outnumber the parameters enough to estimate σ̂.)
                 let m = p.rows();
-                let within_noise = m > 2 * n && predicted <= 0.01 * cost / (m - n) as f64;
-                if actual <= FTOL * cost || small_step || within_noise {
+                let noise = 0.01 * cost / (m.saturating_sub(n)).max(1) as f64;
+                let within_noise = m > 2 * n && predicted <= noise;
+                // The same bound on the steps still to come: where the model predicts well
+                // (gain ratio within 25 % of 1 on this step and the one before) and the
+                // reductions shrink geometrically (each of the last two ratios q ≤ ½, the
+                // larger taken as the rate: the first, big step of a fit says nothing about
+                // the rate after it), what remains is about Σ predicted·qᵏ = predicted·q/(1 − q).
+                // On paper.toml's white-light fits this ends the start fits and the finger fit
+                // one iteration earlier; the laser fits, whose model overshoots (gain
+                // 0.3–0.6), are not touched.
+                let ratios = [
+                    predicted / last_predicted[1],
+                    last_predicted[1] / last_predicted[0],
+                ];
+                // (NaN until two steps were accepted: no test before.)
+                let q = if ratios.iter().all(|r| r.is_finite()) {
+                    ratios[0].max(ratios[1])
+                } else {
+                    f64::INFINITY
+                };
+                let reliable = |g: f64| (0.75..=1.25).contains(&g);
+                let tail_within_noise = m > 2 * n
+                    && reliable(rho)
+                    && reliable(last_rho)
+                    && q <= 0.5
+                    && predicted * q / (1.0 - q) <= noise;
+                last_predicted = [last_predicted[1], predicted];
+                last_rho = rho;
+                if actual <= FTOL * cost || small_step || within_noise || tail_within_noise {
                     cost = new_cost;
                     termination = if small_step {
                         "step"
                     } else if within_noise {
                         "step within 0.1 standard error"
+                    } else if tail_within_noise {
+                        "geometric tail within 0.1 standard error"
                     } else {
                         "cost"
                     };
