@@ -1,7 +1,9 @@
 //! Reconstruction throughput (target ≥ 5 M points/s per core through the cylinder fit): a
-//! 50 000-point laser phalanx cloud through the per-cylinder fit, a white-light view of about
-//! 10 000 points (every 8th pixel) through the whole pose pipeline and through the fits alone (split, start fits, three-cylinder fit) in both
-//! formulations, and a whole laser pose (~100 000 points) for scale. One thread.
+//! 50 000-point laser phalanx cloud through the per-cylinder fit, 10 000 white-light points of
+//! one phalanx through the per-cylinder fit, a white-light view of about 10 000 points (every
+//! 6th pixel, cropped as the scenario crops) through the whole pose pipeline and through the
+//! fits alone (start fits, hinge bands, three-cylinder fit, diagnostics) in both formulations,
+//! and a whole laser pose (~110 000 points) the same two ways. One thread.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
@@ -47,9 +49,9 @@ fn bench(c: &mut Criterion) {
         10_000,
         "the white-light phalanx cloud is short"
     );
-    // Every 8th pixel instead of every 3rd: a whole white-light view of about 10 000 points.
+    // Every 6th pixel instead of every 3rd: a whole white-light view of about 10 000 points.
     let mut coarse = s.instruments.white_light.clone();
-    coarse.pixel_step = 8;
+    coarse.pixel_step = 6;
     let wl = scan_white_light(&coarse, &scene, &white_light_rig(&s, 1).unwrap(), &mut r).unwrap();
     let wl_points = wl.points.len() as u64;
     let wl_cloud = PoseCloud::Coloured {
@@ -77,7 +79,7 @@ fn bench(c: &mut Criterion) {
     for method in [FitMethod::Paper, FitMethod::Chain] {
         let mut settings = s.reconstruct.clone();
         settings.method = method;
-        // The coarse view's points stand 0.6 mm apart: neighbourhoods to match.
+        // The coarse view's points stand 0.47 mm apart: neighbourhoods to match.
         settings.purge_radius_mm = 1.5;
         settings.vote_radius_mm = 2.0;
         let pipeline = Pipeline {
