@@ -186,18 +186,19 @@ pub fn fit_phalanx(
     radius: f64,
     behind: f64,
 ) -> Result<(CylinderFit, Vec<bool>), ReconstructError> {
-    let (fit, keep) = start_phalanx(points, radius, behind)?;
+    let (fit, keep, _) = start_phalanx(points, radius, behind)?;
     let fit = fit_cylinder(&select(points, &keep), radius, fit.point, fit.direction)?;
     Ok((fit, keep))
 }
 
-/// [`fit_phalanx`] without its last pass: the fit of the subsample's inliers, and which of all
-/// the points lie within three robust σ of it. The finger fit starts from this.
+/// [`fit_phalanx`] without its last pass: the fit of the subsample's inliers, which of all the
+/// points lie within three robust σ of it, and all the points' residuals to it. The finger fit
+/// starts from this.
 pub(crate) fn start_phalanx(
     points: &[[f64; 3]],
     radius: f64,
     behind: f64,
-) -> Result<(CylinderFit, Vec<bool>), ReconstructError> {
+) -> Result<(CylinderFit, Vec<bool>, Vec<f64>), ReconstructError> {
     // The minimax line of eqs. 1–9 only starts the fit, whose optimum is on all the points: it
     // is taken on the same even subsample as the start fit. On all of a laser pose's points
     // its hull prefilter took a quarter of the pose's fitting time.
@@ -241,19 +242,25 @@ pub(crate) fn start_phalanx(
     // without it no white-light angle of paper.toml's run moved by more than 8e-4° (laser
     // 4e-5°), against errors of 0.005–0.013°. The finger fit is robust itself.
     let fit = fit_cylinder(&select(&sub, &central), radius, start, d0)?;
-    // Which of all the points lie within three robust σ (σ from the central points).
+    // Which of all the points lie within three robust σ (σ from the central points). Where
+    // the subsample is every point (white-light phalanges), its residuals are all of them.
+    let sub_res = residuals(&sub, radius, &fit);
     let sigma = robust_sigma(
-        residuals(&sub, radius, &fit)
-            .into_iter()
+        sub_res
+            .iter()
             .zip(&central)
             .filter(|(_, k)| **k)
-            .map(|(r, _)| r)
+            .map(|(r, _)| *r)
             .collect(),
     )
     .max(1e-6);
-    let res = residuals(points, radius, &fit);
+    let res = if stride == 1 {
+        sub_res
+    } else {
+        residuals(points, radius, &fit)
+    };
     let keep: Vec<bool> = res.iter().map(|r| r.abs() <= 3.0 * sigma).collect();
-    Ok((fit, keep))
+    Ok((fit, keep, res))
 }
 
 /// The points whose flag is set.

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::cluster::main_clusters;
 use super::cylinder::select;
-use super::cylinder::{CylinderFit, residuals, start_phalanx};
+use super::cylinder::{CylinderFit, start_phalanx};
 use super::error::ReconstructError;
 use super::finger::{Axes, FitSetup, V3, plane_normal, solve, tube_residual};
 use super::loss::RobustLoss;
@@ -216,7 +216,7 @@ pub fn fit_finger(
     view: View,
 ) -> Result<FingerFit, ReconstructError> {
     // Each cylinder alone, from its minimax direction.
-    let mut starts: Vec<(CylinderFit, Vec<bool>)> = Vec::with_capacity(3);
+    let mut starts: Vec<(CylinderFit, Vec<bool>, Vec<f64>)> = Vec::with_capacity(3);
     for j in 0..3 {
         let r = finger.radius_mm[j];
         let behind = match view {
@@ -225,14 +225,10 @@ pub fn fit_finger(
         };
         starts.push(start_phalanx(&clouds.clouds[j], r, behind).map_err(|e| e.in_phalanx(j))?);
     }
+    // σ of each start's kept points (their residuals come with the start).
     let sigma: [f64; 3] = std::array::from_fn(|j| {
-        let res = residuals(&clouds.clouds[j], finger.radius_mm[j], &starts[j].0);
-        robust_sigma(
-            res.into_iter()
-                .zip(&starts[j].1)
-                .filter(|(_, k)| **k)
-                .map(|(r, _)| r),
-        )
+        let (_, keep, res) = &starts[j];
+        robust_sigma(res.iter().zip(keep).filter(|(_, k)| **k).map(|(r, _)| *r))
     });
 
     // Hinge bands: a point the own start rejects but a neighbour's start fits goes.
