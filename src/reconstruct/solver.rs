@@ -155,13 +155,13 @@ pub(crate) fn minimise(p: &impl NormalProblem, mut x: Vec<f64>) -> (Vec<f64>, Re
                 // larger taken as the rate: the first, big step of a fit says nothing about
                 // the rate after it), what remains is about Σ predicted·qᵏ = predicted·q/(1 − q).
                 // On paper.toml's white-light fits this ends the start fits and the finger fit
-                // one iteration earlier; the laser fits, whose model overshoots (gain
-                // 0.3–0.6), are not touched.
+                // one iteration earlier; the laser's full-set finger fits, whose model
+                // overshoots (gain 0.3–0.6), do not pass it, its start fits do.
                 let ratios = [
                     predicted / last_predicted[1],
                     last_predicted[1] / last_predicted[0],
                 ];
-                // (NaN until two steps were accepted: no test before.)
+                // (NaN until three steps were accepted: no test before.)
                 let q = if ratios.iter().all(|r| r.is_finite()) {
                     ratios[0].max(ratios[1])
                 } else {
