@@ -548,7 +548,9 @@ mod tests {
         }
     }
 
-    /// Three axes of a bent finger in one plane, hinge to hinge for lengths 40 and 25.
+    /// Three axes of a roughly bent finger. Neither coplanar (the distal direction leaves z = 0)
+    /// nor continuous (the medial axis misses the distal hinge by 2.5 mm): the tests that use
+    /// it need neither, and the chain map must make both hold from such a start.
     fn bent_start() -> Axes {
         Axes {
             hinge: [
