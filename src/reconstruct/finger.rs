@@ -22,8 +22,9 @@
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 use super::error::ReconstructError;
-use super::loss::{CostSum, RobustLoss};
+use super::loss::RobustLoss;
 use super::solver::{NormalProblem, accumulate, condition_number, minimise, symmetrise};
+use super::tube::{Lanes, Tube, cost_sum, normal_sums};
 use crate::scenario::FitMethod;
 
 pub(crate) type V3 = Vector3<f64>;
@@ -148,53 +149,8 @@ pub(crate) fn plane_normal(dirs: &[V3]) -> V3 {
     eig.eigenvectors.column(k).into_owned().normalize()
 }
 
-/// The residual of [`tube_residual`] alone, for the cost passes (no gradients).
-#[inline]
-pub(crate) fn tube_distance(p: &V3, h: &V3, d: &V3, l: f64, radius: f64) -> f64 {
-    let w = p - h;
-    let t = w.dot(d);
-    let e = (w - d * t).norm().max(1e-12) - radius;
-    let overshoot = if t < 0.0 {
-        t
-    } else if t > l {
-        t - l
-    } else {
-        return e;
-    };
-    let q = (e * e + overshoot * overshoot).sqrt();
-    if e < 0.0 { -q } else { q }
-}
-
-/// Geometric residual of a point to the lateral surface of a tube (hinge `h`, unit direction
-/// `d`, length `l`, radius `radius`), with its gradient with respect to `h` and to `d` (taken
-/// as a free vector).
-#[inline]
-pub(crate) fn tube_residual(p: &V3, h: &V3, d: &V3, l: f64, radius: f64) -> (f64, V3, V3) {
-    let w = p - h;
-    let t = w.dot(d);
-    let perp = w - d * t;
-    let rho = perp.norm().max(1e-12);
-    let n = perp / rho;
-    let e = rho - radius;
-    // ∂e/∂h = −n, ∂e/∂d = −t·n (n ⟂ d).
-    let overshoot = if t < 0.0 {
-        t
-    } else if t > l {
-        t - l
-    } else {
-        return (e, -n, -n * t);
-    };
-    // Beyond a hinge: distance to the rim, signed as the radial part (the sign is a gauge:
-    // residual and gradient flip together, the least-squares model is the same).
-    let q = (e * e + overshoot * overshoot).sqrt().max(1e-300);
-    let s = if e < 0.0 { -1.0 } else { 1.0 };
-    let (de, dt) = (s * e / q, s * overshoot / q);
-    // ∂t/∂h = −d, ∂t/∂d = w.
-    (s * q, -n * de - d * dt, -n * (t * de) + w * dt)
-}
-
 struct Problem<'a> {
-    clouds: [&'a [V3]; 3],
+    clouds: [&'a Lanes; 3],
     radius: [f64; 3],
     length: [f64; 3],
     loss: [RobustLoss; 3],
@@ -223,21 +179,20 @@ impl Problem<'_> {
         out
     }
 
+    fn tube(&self, a: &Axes, j: usize) -> Tube {
+        Tube {
+            hinge: a.hinge[j],
+            dir: a.dir[j],
+            length: self.length[j],
+            radius: self.radius[j],
+        }
+    }
+
     fn cost_at(&self, x: &[f64]) -> f64 {
         let a = self.param.axes(x);
         let mut cost = 0.0;
         for j in 0..3 {
-            let mut sum = CostSum::new(self.loss[j]);
-            for p in self.clouds[j] {
-                sum.add(tube_distance(
-                    p,
-                    &a.hinge[j],
-                    &a.dir[j],
-                    self.length[j],
-                    self.radius[j],
-                ));
-            }
-            cost += sum.total();
+            cost += cost_sum(self.clouds[j], &self.tube(&a, j), self.loss[j]);
         }
         if self.penalty > 0.0 {
             cost += self.penalties(&a).iter().map(|v| v * v).sum::<f64>();
@@ -316,35 +271,11 @@ impl Problem<'_> {
             // products, then the k × k block) it took a laser pose from 2.6 to 2.8 M points/s.
             let k = active.len();
             assert!(k <= MAX_ACTIVE, "an axis depends on {k} parameters");
-            let (h, d, l, radius, loss) = (
-                a.hinge[j],
-                a.dir[j],
-                self.length[j],
-                self.radius[j],
-                self.loss[j],
-            );
-            let mut m6 = [0.0f64; 21];
-            let mut v6 = [0.0f64; 6];
-            let mut sum = CostSum::new(loss);
-            for p in self.clouds[j] {
-                let (e, gh, gd) = tube_residual(p, &h, &d, l, radius);
-                if COST {
-                    sum.add(e);
-                }
-                // IRLS: the weight scales the row's outer product and its residual term.
-                let w = loss.weight(e);
-                let g = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
-                let mut idx = 0;
-                for r in 0..6 {
-                    let wr = w * g[r];
-                    v6[r] += wr * e;
-                    for c in r..6 {
-                        m6[idx] += wr * g[c];
-                        idx += 1;
-                    }
-                }
+            let sums = normal_sums::<COST>(self.clouds[j], &self.tube(&a, j), self.loss[j]);
+            let (m6, v6) = (sums.m, sums.v);
+            if COST {
+                cost += sums.cost;
             }
-            cost += sum.total();
             let mut full = [[0.0f64; 6]; 6];
             let mut idx = 0;
             for r in 0..6 {
@@ -463,8 +394,9 @@ fn solve_once(
         FitMethod::Paper => setup.constraint_weight * (total as f64).sqrt(),
         FitMethod::Chain => 0.0,
     };
+    let lanes = clouds.map(Lanes::new);
     let problem = Problem {
-        clouds,
+        clouds: [&lanes[0], &lanes[1], &lanes[2]],
         radius: setup.radius,
         length: setup.length,
         loss: setup.loss,
@@ -502,51 +434,6 @@ fn solve_once(
 mod tests {
     use super::*;
     use crate::scenario::LossKind;
-
-    #[test]
-    fn tube_gradients_match_finite_differences() {
-        let h = V3::new(1.0, -2.0, 0.5);
-        let d = V3::new(0.8, 0.5, -0.2).normalize();
-        for p in [
-            V3::new(5.0, 3.0, 2.0),   // inside the extent
-            V3::new(-3.0, -4.0, 1.0), // before the hinge
-            V3::new(30.0, 12.0, 1.0), // beyond the end
-        ] {
-            let (_, gh, gd) = tube_residual(&p, &h, &d, 20.0, 4.0);
-            let eps = 1e-6;
-            for k in 0..3 {
-                let mut dp = V3::zeros();
-                dp[k] = eps;
-                let f = |h: V3, d: V3| tube_residual(&p, &h, &d, 20.0, 4.0).0;
-                let nh = (f(h + dp, d) - f(h - dp, d)) / (2.0 * eps);
-                let nd = (f(h, d + dp) - f(h, d - dp)) / (2.0 * eps);
-                assert!(
-                    (gh[k] - nh).abs() < 1e-6,
-                    "∂/∂h{k} at {p:?}: {} vs {nh}",
-                    gh[k]
-                );
-                assert!(
-                    (gd[k] - nd).abs() < 1e-6,
-                    "∂/∂d{k} at {p:?}: {} vs {nd}",
-                    gd[k]
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn tube_distance_is_the_residual() {
-        let h = V3::new(1.0, -2.0, 0.5);
-        let d = V3::new(0.8, 0.5, -0.2).normalize();
-        for p in [
-            V3::new(5.0, 3.0, 2.0),
-            V3::new(-3.0, -4.0, 1.0),
-            V3::new(30.0, 12.0, 1.0),
-        ] {
-            let (e, _, _) = tube_residual(&p, &h, &d, 20.0, 4.0);
-            assert_eq!(tube_distance(&p, &h, &d, 20.0, 4.0), e);
-        }
-    }
 
     /// Three axes of a roughly bent finger. Neither coplanar (the distal direction leaves z = 0)
     /// nor continuous (the medial axis misses the distal hinge by 2.5 mm): the tests that use
@@ -592,8 +479,9 @@ mod tests {
             .collect();
         for method in [FitMethod::Paper, FitMethod::Chain] {
             for kind in [LossKind::Squared, LossKind::Cauchy] {
+                let lanes: Vec<Lanes> = clouds.iter().map(|c| Lanes::new(c)).collect();
                 let problem = Problem {
-                    clouds: [&clouds[0], &clouds[1], &clouds[2]],
+                    clouds: [&lanes[0], &lanes[1], &lanes[2]],
                     radius: [8.0; 3],
                     length,
                     loss: [RobustLoss { kind, scale: 0.1 }; 3],
@@ -663,8 +551,9 @@ mod tests {
                 start.dir[j] = (start.dir[j] + V3::new(0.0, 0.02, -0.03)).normalize();
             }
             for method in [FitMethod::Paper, FitMethod::Chain] {
+                let lanes: Vec<Lanes> = clouds.iter().map(|c| Lanes::new(c)).collect();
                 let problem = Problem {
-                    clouds: [&clouds[0], &clouds[1], &clouds[2]],
+                    clouds: [&lanes[0], &lanes[1], &lanes[2]],
                     radius: [8.0; 3],
                     length,
                     loss: [RobustLoss {

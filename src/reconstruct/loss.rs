@@ -5,6 +5,10 @@
 //! to sign(r)·√(2ρ(r)), a logarithm and a root per point per assembly; together with the
 //! solver's statistical stop this version took the white-light fits from 1.4 to 2.1 M
 //! points/s, at the same accuracy.)
+//!
+//! The loops over the points evaluate the loss four lanes at a time (`tube.rs`); the point-
+//! by-point forms here (`cost`, `weight`, `CostSum`) are the definitions those are tested
+//! against.
 
 use crate::scenario::LossKind;
 
@@ -17,7 +21,7 @@ pub(crate) struct RobustLoss {
 
 impl RobustLoss {
     /// 2ρ(r): a point's contribution to the cost (r² for squared loss).
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn cost(&self, r: f64) -> f64 {
         let c = self.scale;
         match self.kind {
@@ -29,7 +33,7 @@ impl RobustLoss {
     }
 
     /// ρ′(r)/r: the point's weight in the normal equations.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn weight(&self, r: f64) -> f64 {
         let c = self.scale;
         match self.kind {
@@ -46,12 +50,14 @@ impl RobustLoss {
 /// thousands of points instead of one per point (`ln_1p` was 15 % of a laser pose's
 /// reconstruction). The product's rounding is a relative 1e-16 a factor, far inside the
 /// solver's 1e-10 cost tolerance.
+#[cfg(test)]
 pub(crate) struct CostSum {
     loss: RobustLoss,
     sum: f64,
     product: f64,
 }
 
+#[cfg(test)]
 impl CostSum {
     pub(crate) fn new(loss: RobustLoss) -> CostSum {
         CostSum {

@@ -21,6 +21,7 @@ mod purge;
 mod segment;
 mod solver;
 mod sweep;
+mod tube;
 mod vote;
 
 pub use angles::{SweepAngles, sweep_angles, sweep_angles_of};

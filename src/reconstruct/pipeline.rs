@@ -16,11 +16,12 @@ use super::cluster::main_clusters;
 use super::cylinder::select;
 use super::cylinder::{CylinderFit, start_phalanx};
 use super::error::ReconstructError;
-use super::finger::{Axes, FitSetup, V3, plane_normal, solve, tube_residual};
+use super::finger::{Axes, FitSetup, V3, plane_normal, solve};
 use super::loss::RobustLoss;
 use super::nominal::NominalFinger;
 use super::purge::radius_inliers;
 use super::segment::nearest_colour;
+use super::tube::tube_distance;
 use super::vote::majority_vote;
 use crate::scenario::{FitMethod, Reconstruction};
 
@@ -304,18 +305,19 @@ pub fn fit_finger(
     let solved = solve([&used[0][..], &used[1][..], &used[2][..]], &start, &setup)?;
     let a = solved.axes;
 
+    // The residuals alone (`tube_distance` is `tube_residual`'s residual without the
+    // gradients: 8 % of a white-light pose's fit went into the gradients thrown away here).
     let res: [Vec<f64>; 3] = std::array::from_fn(|j| {
         used[j]
             .iter()
             .map(|p| {
-                tube_residual(
+                tube_distance(
                     p,
                     &a.hinge[j],
                     &a.dir[j],
                     finger.length_mm[j],
                     finger.radius_mm[j],
                 )
-                .0
             })
             .collect()
     });
