@@ -8,6 +8,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::error::ReconstructError;
 use super::solver::{NormalProblem, minimise, symmetrise};
+use super::tube::{F, Lanes, masked};
 
 /// A fitted cylinder: a point on its axis, its unit direction, the RMS of the residuals and the
 /// solver's iterations.
@@ -20,7 +21,7 @@ pub struct CylinderFit {
 }
 
 struct Problem<'a> {
-    points: &'a [Vector3<f64>],
+    points: &'a Lanes,
     radius: f64,
     c0: Vector3<f64>,
     d0: Vector3<f64>,
@@ -35,6 +36,13 @@ impl Problem<'_> {
     }
 }
 
+/// A vector splatted over the lanes.
+fn splat(v: &Vector3<f64>) -> [F; 3] {
+    [F::splat(v.x), F::splat(v.y), F::splat(v.z)]
+}
+
+/// The loops over the points run four lanes at a time on clouds laid out by coordinate, as the
+/// finger fit's do (`tube.rs`, which says why): each lane sums its own points.
 impl NormalProblem for Problem<'_> {
     fn len(&self) -> usize {
         4
@@ -42,10 +50,17 @@ impl NormalProblem for Problem<'_> {
 
     fn cost(&self, x: &[f64]) -> f64 {
         let (c, d) = self.axis(x);
-        self.points
-            .iter()
-            .map(|p| ((p - c).cross(&d).norm() - self.radius).powi(2))
-            .sum()
+        let ([cx, cy, cz], [dx, dy, dz]) = (splat(&c), splat(&d));
+        let radius = F::splat(self.radius);
+        let mut sum = F::ZERO;
+        self.points.for_each_group(|x, y, z, mask| {
+            let (wx, wy, wz) = (x - cx, y - cy, z - cz);
+            // |w × d| − R.
+            let (ax, ay, az) = (wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx);
+            let r = masked((ax * ax + ay * ay + az * az).sqrt() - radius, mask);
+            sum += r * r;
+        });
+        sum.reduce_add()
     }
 
     fn rows(&self) -> usize {
@@ -63,34 +78,50 @@ impl NormalProblem for Problem<'_> {
             (self.e1 - d * d.dot(&self.e1)) / norm,
             (self.e2 - d * d.dot(&self.e2)) / norm,
         ];
-        // Summed in a fixed 4 × 4 block and added once (matrix indexing per point cost a fifth
-        // of the white-light fits).
-        let mut block = [[0.0f64; 4]; 4];
-        let mut rhs = [0.0f64; 4];
-        for p in self.points {
-            let w = p - c;
-            let along = w.dot(&d);
-            let perp = w - d * along;
-            let dist = perp.norm().max(1e-12);
-            let n = perp / dist;
-            let r = dist - self.radius;
+        let ([cx, cy, cz], [dx, dy, dz]) = (splat(&c), splat(&d));
+        let (g0, g1, f1, f2) = (
+            splat(&dd[0]),
+            splat(&dd[1]),
+            splat(&self.e1),
+            splat(&self.e2),
+        );
+        let radius = F::splat(self.radius);
+        let tiny = F::splat(1e-12);
+        // Summed in a fixed 4 × 4 block of lanes and added once.
+        let mut block = [F::ZERO; 10];
+        let mut rhs = [F::ZERO; 4];
+        self.points.for_each_group(|x, y, z, mask| {
+            let (wx, wy, wz) = (x - cx, y - cy, z - cz);
+            let along = wx * dx + wy * dy + wz * dz;
+            let (qx, qy, qz) = (wx - dx * along, wy - dy * along, wz - dz * along);
+            let dist = (qx * qx + qy * qy + qz * qz).sqrt();
+            // `max(1e-12)` as a comparison.
+            let dist = dist.simd_gt(tiny).select(dist, tiny);
+            let inv = F::ONE / dist;
+            let (nx, ny, nz) = (qx * inv, qy * inv, qz * inv);
+            let r = masked(dist - radius, mask);
+            let dot = |g: &[F; 3]| nx * g[0] + ny * g[1] + nz * g[2];
             let row = [
-                -along * n.dot(&dd[0]),
-                -along * n.dot(&dd[1]),
-                -n.dot(&self.e1),
-                -n.dot(&self.e2),
+                masked(-along * dot(&g0), mask),
+                masked(-along * dot(&g1), mask),
+                masked(-dot(&f1), mask),
+                masked(-dot(&f2), mask),
             ];
+            let mut idx = 0;
             for a in 0..4 {
                 rhs[a] += row[a] * r;
                 for b in a..4 {
-                    block[a][b] += row[a] * row[b];
+                    block[idx] += row[a] * row[b];
+                    idx += 1;
                 }
             }
-        }
+        });
+        let mut idx = 0;
         for a in 0..4 {
-            jtr[a] += rhs[a];
+            jtr[a] += rhs[a].reduce_add();
             for b in a..4 {
-                jtj[(a, b)] += block[a][b];
+                jtj[(a, b)] += block[idx].reduce_add();
+                idx += 1;
             }
         }
         symmetrise(jtj);
@@ -120,6 +151,7 @@ pub fn fit_cylinder(
         .iter()
         .map(|p| Vector3::new(p[0], p[1], p[2]))
         .collect();
+    let lanes = Lanes::new(&pts);
     let d0 = Vector3::from(start_direction);
     if !(d0.norm() > 0.0) {
         return Err(ReconstructError::Degenerate);
@@ -133,7 +165,7 @@ pub fn fit_cylinder(
     let e1 = d0.cross(&helper).normalize();
     let e2 = d0.cross(&e1);
     let problem = Problem {
-        points: &pts,
+        points: &lanes,
         radius,
         c0: Vector3::from(start_point),
         d0,
@@ -321,6 +353,65 @@ mod tests {
     fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
         let (a, b) = (Vector3::from(a).normalize(), Vector3::from(b).normalize());
         a.dot(&b).abs().min(1.0).acos().to_degrees()
+    }
+
+    #[test]
+    fn lane_passes_equal_the_point_by_point_sums_for_every_cloud_size() {
+        // The padding of the last group of four must add nothing, whatever the size.
+        let pts = cylinder([1.0, 0.3, 0.2], 5.0, 3.0, 0.05, 9);
+        let d0 = Vector3::new(1.0, 0.25, 0.2).normalize();
+        let e1 = d0.cross(&Vector3::x()).normalize();
+        let e2 = d0.cross(&e1);
+        for n in [6, 7, 8, 9, 10, 101] {
+            let p: Vec<Vector3<f64>> = pts[..n].iter().map(|p| Vector3::from(*p)).collect();
+            let lanes = Lanes::new(&p);
+            let problem = Problem {
+                points: &lanes,
+                radius: 5.0,
+                c0: Vector3::new(0.1, -0.2, 0.3),
+                d0,
+                e1,
+                e2,
+            };
+            let x = [0.01, -0.02, 0.1, 0.05];
+            let (c, d) = problem.axis(&x);
+            let raw = d0 + e1 * x[0] + e2 * x[1];
+            let dd = [
+                (e1 - d * d.dot(&e1)) / raw.norm(),
+                (e2 - d * d.dot(&e2)) / raw.norm(),
+            ];
+            let (mut cost, mut jtj, mut jtr) = (0.0, [[0.0; 4]; 4], [0.0; 4]);
+            for q in &p {
+                let w = q - c;
+                let along = w.dot(&d);
+                let perp = w - d * along;
+                let n = perp / perp.norm();
+                let r = perp.norm() - 5.0;
+                cost += r * r;
+                let row = [
+                    -along * n.dot(&dd[0]),
+                    -along * n.dot(&dd[1]),
+                    -n.dot(&e1),
+                    -n.dot(&e2),
+                ];
+                for a in 0..4 {
+                    jtr[a] += row[a] * r;
+                    for b in 0..4 {
+                        jtj[a][b] += row[a] * row[b];
+                    }
+                }
+            }
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+            assert!(close(problem.cost(&x), cost), "n {n}: cost");
+            let (mut m, mut v) = (DMatrix::zeros(4, 4), DVector::zeros(4));
+            problem.normal_equations(&x, &mut m, &mut v);
+            for a in 0..4 {
+                assert!(close(v[a], jtr[a]), "n {n}: Jᵀr[{a}]");
+                for b in 0..4 {
+                    assert!(close(m[(a, b)], jtj[a][b]), "n {n}: JᵀJ[{a}][{b}]");
+                }
+            }
+        }
     }
 
     #[test]

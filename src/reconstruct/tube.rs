@@ -25,7 +25,7 @@ use wide::f64x4;
 /// Points per lane group.
 pub(crate) const LANES: usize = 4;
 
-type F = f64x4;
+pub(crate) type F = f64x4;
 
 /// A cloud laid out by coordinate, in groups of [`LANES`] points; the last group's padding
 /// lanes are masked out.
@@ -68,7 +68,7 @@ impl Lanes {
     /// Calls `f(x, y, z, mask)` for each group in order; `mask` is None for a full group and
     /// the lanes that hold points for the last, partial one.
     #[inline(always)]
-    fn for_each_group(&self, mut f: impl FnMut(F, F, F, Option<F>)) {
+    pub(crate) fn for_each_group(&self, mut f: impl FnMut(F, F, F, Option<F>)) {
         let full = self.len / LANES;
         for g in 0..self.x.len() {
             let mask = (g >= full).then(|| {
@@ -278,7 +278,7 @@ impl CostLanes {
 
 /// `v` where `mask` is set, 0 elsewhere (None: every lane is set).
 #[inline(always)]
-fn masked(v: F, mask: Option<F>) -> F {
+pub(crate) fn masked(v: F, mask: Option<F>) -> F {
     match mask {
         Some(m) => m.select(v, F::ZERO),
         None => v,
