@@ -3,7 +3,7 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use rapier3d_f64::glamx::{DQuat, DVec3};
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 
 /// The rigid transform from the instrument frame to the finger's base frame, mm. The
 /// instrument frame's z axis is its observation direction.
@@ -13,6 +13,11 @@ pub struct InstrumentFrame {
     pub rotation: DQuat,
     /// Origin of the instrument frame in the base frame, mm.
     pub origin: DVec3,
+    /// `rotation` as a matrix, and its transpose (the inverse): the transforms below run once
+    /// or twice per ray, and a matrix product is half the arithmetic of a quaternion's (the
+    /// quaternion products were 8 % of a white-light scan).
+    to_base: DMat3,
+    to_instrument: DMat3,
 }
 
 impl InstrumentFrame {
@@ -25,45 +30,53 @@ impl InstrumentFrame {
             x = z.any_orthonormal_vector();
         }
         let y = z.cross(x);
-        let m = rapier3d_f64::glamx::DMat3::from_cols(x, y, z);
+        let m = DMat3::from_cols(x, y, z);
+        InstrumentFrame::new(DQuat::from_mat3(&m).normalize(), origin)
+    }
+
+    /// The frame of `rotation` (unit) and `origin`.
+    pub fn new(rotation: DQuat, origin: DVec3) -> Self {
+        let to_base = DMat3::from_quat(rotation);
         InstrumentFrame {
-            rotation: DQuat::from_mat3(&m).normalize(),
+            rotation,
             origin,
+            to_base,
+            to_instrument: to_base.transpose(),
         }
     }
 
     /// Perturbs the frame by a random rotation (1σ `deg` about a random axis) and offset (1σ
     /// `mm` per axis): where the instrument happened to be set up.
     pub fn jittered(self, deg: f64, mm: f64, rng: &mut impl Rng) -> Self {
-        let mut out = self;
+        let (mut rotation, mut origin) = (self.rotation, self.origin);
         if deg > 0.0 {
             let n = Normal::new(0.0, 1.0).unwrap();
             let axis = DVec3::new(n.sample(rng), n.sample(rng), n.sample(rng)).normalize_or_zero();
             let angle = Normal::new(0.0, deg.to_radians()).unwrap().sample(rng);
             if axis.length_squared() > 0.5 {
-                out.rotation = (DQuat::from_axis_angle(axis, angle) * out.rotation).normalize();
+                rotation = (DQuat::from_axis_angle(axis, angle) * rotation).normalize();
             }
         }
         if mm > 0.0 {
             let n = Normal::new(0.0, mm).unwrap();
-            out.origin += DVec3::new(n.sample(rng), n.sample(rng), n.sample(rng));
+            origin += DVec3::new(n.sample(rng), n.sample(rng), n.sample(rng));
         }
-        out
+        InstrumentFrame::new(rotation, origin)
     }
 
     /// Base-frame point to instrument frame.
     pub fn to_instrument(&self, p: DVec3) -> DVec3 {
-        self.rotation.inverse() * (p - self.origin)
+        self.to_instrument * (p - self.origin)
     }
 
     /// Base-frame direction to instrument frame.
     pub fn dir_to_instrument(&self, v: DVec3) -> DVec3 {
-        self.rotation.inverse() * v
+        self.to_instrument * v
     }
 
     /// Instrument-frame point to base frame.
     pub fn to_base(&self, p: DVec3) -> DVec3 {
-        self.rotation * p + self.origin
+        self.to_base * p + self.origin
     }
 }
 
