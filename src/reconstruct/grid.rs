@@ -224,8 +224,14 @@ fn walk<K: Copy + Ord>(
     }
 }
 
-pub(crate) fn key(p: &[f64; 3], radius: f64) -> [i64; 3] {
-    p.map(|x| floor_i64(x / radius))
+/// The cell of `p`, by multiplication with the reciprocal of the size (loop-invariant where
+/// this is inlined: three divisions a point). Monotonic in each coordinate; two points within
+/// one size of each other share a block but for the rounding of the product at a cell
+/// boundary, as with the division it replaces. paper.toml's outputs did not change.
+#[inline]
+pub(crate) fn key(p: &[f64; 3], size: f64) -> [i64; 3] {
+    let inv = 1.0 / size;
+    p.map(|x| floor_i64(x * inv))
 }
 
 /// `t.floor() as i64` without the call: on the baseline x86-64 target `floor` is a libm call
