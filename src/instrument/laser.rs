@@ -114,6 +114,7 @@ fn scan(
     let mut truth: [Vec<PointTruth>; 3] = Default::default();
     let mut rays = 0usize;
     let n_points = (cfg.line_half_length_mm / cfg.point_pitch_mm).floor() as i64;
+    let (mut origins, mut dirs, mut hits) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..3 {
         let ax = scene.axes[j];
         let a = ax.direction();
@@ -135,19 +136,27 @@ fn scan(
             let phi = std::f64::consts::TAU * k as f64 / cfg.passes as f64;
             let n = e1 * phi.cos() + e2 * phi.sin();
             let t = a.cross(n);
+            let dir = -n;
             for line in 0..=n_lines {
                 let s = -margin + line as f64 * cfg.line_pitch_mm;
                 let centre = ax.start + a * s + n * cfg.standoff_mm;
-                for i in -n_points..=n_points {
-                    let origin = centre + t * (i as f64 * cfg.point_pitch_mm);
-                    let dir = -n;
-                    // The scanner head cannot be inside another body (a closed finger curls
-                    // its distal phalanx over the others): no return from there.
-                    if scene.contains(origin) {
-                        continue;
-                    }
-                    rays += 1;
-                    let Some(hit) = scene.cast(origin, dir, 2.0 * cfg.standoff_mm) else {
+                // The scanner head cannot be inside another body (a closed finger curls its
+                // distal phalanx over the others): no return from there. The line's other rays
+                // are cast four at a time (no random draw comes between them), then measured
+                // in order.
+                origins.clear();
+                origins.extend(
+                    (-n_points..=n_points)
+                        .map(|i| centre + t * (i as f64 * cfg.point_pitch_mm))
+                        .filter(|o| !scene.contains(*o)),
+                );
+                rays += origins.len();
+                dirs.clear();
+                dirs.resize(origins.len(), dir);
+                hits.clear();
+                scene.cast_all(&origins, &dirs, 2.0 * cfg.standoff_mm, &mut hits);
+                for (&origin, hit) in origins.iter().zip(&hits) {
+                    let Some(hit) = *hit else {
                         continue;
                     };
                     if !keeps(j, &hit.body, hit.point, scene, cfg.hinge_band_mm) {

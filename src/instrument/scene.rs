@@ -12,6 +12,7 @@
 use rapier3d_f64::glamx::DVec3;
 #[cfg(test)]
 use rapier3d_f64::{glamx::DQuat, math::Pose};
+use wide::f64x4;
 
 use crate::physics::{Mechanism, TruthPose};
 
@@ -78,6 +79,33 @@ struct Capped {
     bound2: f64,
 }
 
+/// Four rays, by coordinate.
+pub(crate) struct Rays4 {
+    ox: f64x4,
+    oy: f64x4,
+    oz: f64x4,
+    dx: f64x4,
+    dy: f64x4,
+    dz: f64x4,
+}
+
+/// The lane mask `m` as a value that `!` inverts (a mask's lanes are all ones or all zeros).
+#[inline(always)]
+fn hit_bits(m: f64x4) -> Mask4 {
+    Mask4(m)
+}
+
+#[derive(Clone, Copy)]
+struct Mask4(f64x4);
+
+impl std::ops::Not for Mask4 {
+    type Output = f64x4;
+    #[inline(always)]
+    fn not(self) -> f64x4 {
+        self.0 ^ f64x4::splat(f64::from_bits(u64::MAX))
+    }
+}
+
 impl Capped {
     fn new(start: DVec3, end: DVec3, radius: f64) -> Capped {
         let d = end - start;
@@ -134,6 +162,67 @@ impl Capped {
             }
         }
         best
+    }
+
+    /// [`Capped::cast`] for four rays at once, lane by lane and bit for bit (the same
+    /// operations in the same order): whether each lane hits, and its distance and normal.
+    #[inline(always)]
+    fn cast4(&self, o: &Rays4, max: f64x4) -> (f64x4, f64x4, [f64x4; 3]) {
+        let s = f64x4::splat;
+        let (cx, cy, cz) = (s(self.centre.x), s(self.centre.y), s(self.centre.z));
+        let (rx, ry, rz) = (o.ox - cx, o.oy - cy, o.oz - cz);
+        let b = rx * o.dx + ry * o.dy + rz * o.dz;
+        let c = (rx * rx + ry * ry + rz * rz) - s(self.bound2);
+        let zero = f64x4::ZERO;
+        let reject = c.simd_gt(zero)
+            & (b.simd_gt(zero) | (b * b).simd_lt(c) | (-b - (b * b - c).sqrt()).simd_gt(max));
+        let none = (zero, zero, [zero; 3]);
+        if reject.all() {
+            return none;
+        }
+        let (ax, ay, az) = (s(self.axis.x), s(self.axis.y), s(self.axis.z));
+        let oa = rx * ax + ry * ay + rz * az;
+        let da = o.dx * ax + o.dy * ay + o.dz * az;
+        let (opx, opy, opz) = (rx - ax * oa, ry - ay * oa, rz - az * oa);
+        let (dpx, dpy, dpz) = (o.dx - ax * da, o.dy - ay * da, o.dz - az * da);
+        let r2 = s(self.radius * self.radius);
+        let a = dpx * dpx + dpy * dpy + dpz * dpz;
+        // The lateral surface.
+        let bb = opx * dpx + opy * dpy + opz * dpz;
+        let cc = (opx * opx + opy * opy + opz * opz) - r2;
+        let disc = bb * bb - a * cc;
+        let t = (-bb - disc.sqrt()) / a;
+        let mut hit = a.simd_gt(s(1e-18))
+            & disc.simd_ge(zero)
+            & t.simd_ge(zero)
+            & t.simd_le(max)
+            & (oa + t * da).abs().simd_le(s(self.half));
+        let radius = s(self.radius);
+        let mut best_t = hit.select(t, zero);
+        let mut normal = [
+            hit.select((opx + dpx * t) / radius, zero),
+            hit.select((opy + dpy * t) / radius, zero),
+            hit.select((opz + dpz * t) / radius, zero),
+        ];
+        // The caps.
+        let axial = da.abs().simd_gt(s(1e-18));
+        for sign in [1.0, -1.0] {
+            let t = (s(sign * self.half) - oa) / da;
+            let (px, py, pz) = (opx + dpx * t, opy + dpy * t, opz + dpz * t);
+            let cap = axial
+                & t.simd_ge(zero)
+                & t.simd_le(max)
+                & (!hit_bits(hit) | t.simd_lt(best_t))
+                & (px * px + py * py + pz * pz).simd_le(r2);
+            best_t = cap.select(t, best_t);
+            normal = [
+                cap.select(ax * s(sign), normal[0]),
+                cap.select(ay * s(sign), normal[1]),
+                cap.select(az * s(sign), normal[2]),
+            ];
+            hit |= cap;
+        }
+        (hit & !hit_bits(reject), best_t, normal)
     }
 
     fn contains(&self, p: DVec3) -> bool {
@@ -232,6 +321,90 @@ impl Scene {
     }
 
     /// The hit of the ray on one finger body alone (None for the table or a miss).
+    /// [`Scene::cast`] for four rays at once, each lane bit for bit what `cast` gives it:
+    /// the scanners' loops cast their rays in fours where no random draw comes between them.
+    pub fn cast4(&self, origins: [DVec3; 4], dirs: [DVec3; 4], max_mm: f64) -> [Option<Hit>; 4] {
+        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+        let rays = Rays4 {
+            ox: lane(&|k| origins[k].x),
+            oy: lane(&|k| origins[k].y),
+            oz: lane(&|k| origins[k].z),
+            dx: lane(&|k| dirs[k].x),
+            dy: lane(&|k| dirs[k].y),
+            dz: lane(&|k| dirs[k].z),
+        };
+        let mut limit = f64x4::splat(max_mm);
+        let mut normal = [f64x4::ZERO; 3];
+        let mut body: [Option<Body>; 4] = [None; 4];
+        for (b, shape) in &self.shapes {
+            let (hit, t, n) = shape.cast4(&rays, limit);
+            if !hit.any() {
+                continue;
+            }
+            limit = hit.select(t, limit);
+            for a in 0..3 {
+                normal[a] = hit.select(n[a], normal[a]);
+            }
+            let bits = hit.to_bitmask();
+            for (k, slot) in body.iter_mut().enumerate() {
+                if bits & (1 << k) != 0 {
+                    *slot = Some(*b);
+                }
+            }
+        }
+        let (limit, normal) = (limit.to_array(), normal.map(|n| n.to_array()));
+        std::array::from_fn(|k| {
+            let (origin, dir) = (origins[k], dirs[k]);
+            let mut best = body[k].map(|b| {
+                let t = limit[k];
+                Hit {
+                    point: origin + dir * t,
+                    normal: DVec3::new(normal[0][k], normal[1][k], normal[2][k]),
+                    distance: t,
+                    body: b,
+                }
+            });
+            if let Some(z) = self.table_z
+                && dir.z < 0.0
+                && origin.z > z
+            {
+                let t = (z - origin.z) / dir.z;
+                if t <= limit[k] {
+                    best = Some(Hit {
+                        point: origin + dir * t,
+                        normal: DVec3::Z,
+                        distance: t,
+                        body: Body::Table,
+                    });
+                }
+            }
+            best
+        })
+    }
+
+    /// [`Scene::cast`] for each ray of `origins` and `dirs` (the same length), in fours.
+    pub fn cast_all(
+        &self,
+        origins: &[DVec3],
+        dirs: &[DVec3],
+        max_mm: f64,
+        out: &mut Vec<Option<Hit>>,
+    ) {
+        debug_assert_eq!(origins.len(), dirs.len());
+        let mut o = origins.chunks_exact(4);
+        let mut d = dirs.chunks_exact(4);
+        for (o4, d4) in (&mut o).zip(&mut d) {
+            out.extend(self.cast4(
+                [o4[0], o4[1], o4[2], o4[3]],
+                [d4[0], d4[1], d4[2], d4[3]],
+                max_mm,
+            ));
+        }
+        for (o1, d1) in o.remainder().iter().zip(d.remainder()) {
+            out.push(self.cast(*o1, *d1, max_mm));
+        }
+    }
+
     pub fn cast_body(&self, origin: DVec3, dir: DVec3, max_mm: f64, body: Body) -> Option<Hit> {
         let (_, shape) = self.shapes.iter().find(|(b, _)| *b == body)?;
         let (t, normal) = shape.cast(origin, dir, max_mm)?;
@@ -263,6 +436,69 @@ mod tests {
     use rand::Rng;
     use rapier3d_f64::parry::query::{Ray, RayCast};
     use rapier3d_f64::parry::shape::Cylinder;
+
+    #[test]
+    fn four_rays_at_once_are_four_single_casts_bit_for_bit() {
+        // paper.toml's finger at three poses, rays from all around towards points near it
+        // (hits on every body, the caps and the table, grazing rays and misses), four at a time
+        // from a common origin (the white-light camera's case) and from four origins.
+        use crate::physics::{RunConditions, simulate_sweep};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+        let s = crate::scenario::load_file(&path).unwrap();
+        let mech = Mechanism::from_scenario(&s);
+        let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+        let mut r = crate::rng::stream(4, "test/cast4", 0);
+        let (mut hits, mut caps, mut tables) = (0, 0, 0);
+        for pose in [0, 5, 10] {
+            let scene = Scene::new(&mech, &sweep.poses[pose], Some(40.0));
+            for _ in 0..4000 {
+                let shared = r.random_bool(0.5);
+                let origin = |r: &mut rand_chacha::ChaCha12Rng| {
+                    DVec3::new(
+                        r.random_range(-150.0..150.0),
+                        r.random_range(-150.0..150.0),
+                        r.random_range(-30.0..300.0),
+                    )
+                };
+                let o0 = origin(&mut r);
+                let origins: [DVec3; 4] =
+                    std::array::from_fn(|_| if shared { o0 } else { origin(&mut r) });
+                let dirs: [DVec3; 4] = std::array::from_fn(|k| {
+                    let j = r.random_range(0..3);
+                    let a = scene.axes[j];
+                    let target = a.start
+                        + (a.end - a.start) * r.random_range(-0.2..1.2)
+                        + DVec3::new(
+                            r.random_range(-12.0..12.0),
+                            r.random_range(-12.0..12.0),
+                            r.random_range(-12.0..12.0),
+                        );
+                    (target - origins[k]).normalize()
+                });
+                let max = r.random_range(50.0..800.0);
+                let four = scene.cast4(origins, dirs, max);
+                for k in 0..4 {
+                    let one = scene.cast(origins[k], dirs[k], max);
+                    assert_eq!(four[k], one, "pose {pose}, lane {k}");
+                    if let Some(h) = one {
+                        hits += 1;
+                        let axis = match h.body {
+                            Body::Table => DVec3::ZERO,
+                            Body::Base => scene.base_axis.direction(),
+                            b => scene.axes[b.index()].direction(),
+                        };
+                        caps += usize::from(h.normal.dot(axis).abs() > 0.999);
+                        tables += usize::from(h.body == Body::Table);
+                    }
+                }
+            }
+        }
+        // The rays must have met every kind of surface.
+        assert!(
+            hits > 10_000 && caps > 50 && tables > 500,
+            "{hits} hits, {caps} on caps, {tables} on the table"
+        );
+    }
 
     #[test]
     fn analytic_cylinder_cast_agrees_with_parry() {

@@ -234,13 +234,15 @@ fn scan(
     let ny = ((y1 - y0) / pitch).floor() as usize;
     // Camera 1's rays first, so that each pixel knows what its neighbours on the grid see.
     let cols = nx + 1;
-    let first: Vec<Option<Hit>> = (0..=ny)
-        .flat_map(|iy| (0..=nx).map(move |ix| (ix, iy)))
-        .map(|(ix, iy)| {
-            let dir = ray_through(x0 + ix as f64 * pitch, y0 + iy as f64 * pitch);
-            scene.cast(c1, dir, 3.0 * wd)
-        })
-        .collect();
+    // Cast four at a time (no random draw comes between these rays).
+    let mut first: Vec<Option<Hit>> = Vec::with_capacity(cols * (ny + 1));
+    let origins = vec![c1; cols];
+    let mut dirs = Vec::with_capacity(cols);
+    for iy in 0..=ny {
+        dirs.clear();
+        dirs.extend((0..=nx).map(|ix| ray_through(x0 + ix as f64 * pitch, y0 + iy as f64 * pitch)));
+        scene.cast_all(&origins, &dirs, 3.0 * wd, &mut first);
+    }
     out.rays += first.len();
     // At most one point a pixel: no reallocation as the cloud grows (capped).
     let most = first.len().min(1 << 22);
@@ -264,26 +266,46 @@ fn scan(
                 (ix - 1..=ix + 1).all(|jx| first[jy * cols + jx].is_some_and(|h| h.body == body))
             })
     };
+    // The second camera's rays of a row, cast four at a time before the row's random draws
+    // (they depend on none): the pixels that see a surface facing camera 2, their distance
+    // to it, and what camera 2 sees along the way back.
+    let (mut seen, mut back, mut dist, mut second) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for iy in 0..=ny {
         let y = y0 + iy as f64 * pitch;
+        seen.clear();
+        back.clear();
+        dist.clear();
         for ix in 0..=nx {
-            let x = x0 + ix as f64 * pitch;
             let Some(hit) = first[iy * cols + ix] else {
                 continue;
             };
             if !cropped[iy * cols + ix] {
                 continue;
             }
-            let dir = ray_through(x, y);
-            let inside = interior(ix, iy, hit.body);
             // The second camera must see the same surface point from its side.
             let to2 = c2 - hit.point;
             if hit.normal.dot(to2) <= 0.0 {
                 continue;
             }
             let d2 = to2.length();
-            out.rays += 1;
-            match scene.cast(c2, -to2 / d2, d2 + 1.0) {
+            seen.push((ix, hit));
+            back.push(-to2 / d2);
+            dist.push(d2);
+        }
+        out.rays += seen.len();
+        second.clear();
+        let origins2 = vec![c2; back.len()];
+        // Each ray's own reach (d2 + 1): cast with the longest, the extra length can only
+        // add hits beyond d2 + 1, which the test below rejects as `cast` would have missed them.
+        let reach = dist.iter().copied().fold(0.0, f64::max) + 1.0;
+        scene.cast_all(&origins2, &back, reach, &mut second);
+        for (k, &(ix, hit)) in seen.iter().enumerate() {
+            let x = x0 + ix as f64 * pitch;
+            let d2 = dist[k];
+            let dir = ray_through(x, y);
+            let inside = interior(ix, iy, hit.body);
+            match second[k] {
                 Some(h2) if (h2.distance - d2).abs() < 1e-3 => {}
                 _ => continue,
             }
