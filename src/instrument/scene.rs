@@ -303,21 +303,22 @@ impl Scene {
                 });
             }
         }
-        if let Some(z) = self.table_z
-            && dir.z < 0.0
-            && origin.z > z
-        {
-            let t = (z - origin.z) / dir.z;
-            if t <= limit {
-                best = Some(Hit {
-                    point: origin + dir * t,
-                    normal: DVec3::Z,
-                    distance: t,
-                    body: Body::Table,
-                });
-            }
+        self.table_hit(origin, dir, limit).or(best)
+    }
+
+    /// The table plane's hit, if nearer than `limit` (what the finger's bodies left).
+    fn table_hit(&self, origin: DVec3, dir: DVec3, limit: f64) -> Option<Hit> {
+        let z = self.table_z?;
+        if !(dir.z < 0.0 && origin.z > z) {
+            return None;
         }
-        best
+        let t = (z - origin.z) / dir.z;
+        (t <= limit).then(|| Hit {
+            point: origin + dir * t,
+            normal: DVec3::Z,
+            distance: t,
+            body: Body::Table,
+        })
     }
 
     /// The hit of the ray on one finger body alone (None for the table or a miss).
@@ -355,7 +356,7 @@ impl Scene {
         let (limit, normal) = (limit.to_array(), normal.map(|n| n.to_array()));
         std::array::from_fn(|k| {
             let (origin, dir) = (origins[k], dirs[k]);
-            let mut best = body[k].map(|b| {
+            let best = body[k].map(|b| {
                 let t = limit[k];
                 Hit {
                     point: origin + dir * t,
@@ -364,21 +365,7 @@ impl Scene {
                     body: b,
                 }
             });
-            if let Some(z) = self.table_z
-                && dir.z < 0.0
-                && origin.z > z
-            {
-                let t = (z - origin.z) / dir.z;
-                if t <= limit[k] {
-                    best = Some(Hit {
-                        point: origin + dir * t,
-                        normal: DVec3::Z,
-                        distance: t,
-                        body: Body::Table,
-                    });
-                }
-            }
-            best
+            self.table_hit(origin, dir, limit[k]).or(best)
         })
     }
 

@@ -311,9 +311,21 @@ struct Group {
     g: [F; 6],
 }
 
-/// [`tube_point`] for the four lanes of a group.
+/// What the residual and its gradient share, for the four lanes of a group: the offset from
+/// the hinge, the position along the axis, the radial offset, its length (at least 1e-12)
+/// and the residual between the hinges.
+struct Axial {
+    w: [F; 3],
+    t: F,
+    q: [F; 3],
+    rho: F,
+    e: F,
+    before: F,
+    after: F,
+}
+
 #[inline(always)]
-fn group(x: F, y: F, z: F, tube: &TubeLanes) -> Group {
+fn axial(x: F, y: F, z: F, tube: &TubeLanes) -> Axial {
     let [hx, hy, hz] = tube.h;
     let [dx, dy, dz] = tube.d;
     let (wx, wy, wz) = (x - hx, y - hy, z - hz);
@@ -323,12 +335,39 @@ fn group(x: F, y: F, z: F, tube: &TubeLanes) -> Group {
     // `max(1e-12)` as a comparison (1e-12 for NaN too, as `max` gives).
     let tiny = F::splat(1e-12);
     let rho = r.simd_gt(tiny).select(r, tiny);
-    let inv = F::ONE / rho;
-    let (nx, ny, nz) = (qx * inv, qy * inv, qz * inv);
-    let e = rho - tube.radius;
-    let before = t.simd_lt(F::ZERO);
-    let after = t.simd_gt(tube.length);
-    let outside = before | after;
+    Axial {
+        w: [wx, wy, wz],
+        t,
+        q: [qx, qy, qz],
+        rho,
+        e: rho - tube.radius,
+        before: t.simd_lt(F::ZERO),
+        after: t.simd_gt(tube.length),
+    }
+}
+
+/// Beyond a hinge: the distance to the rim (at least 1e-300), signed as the radial part, and
+/// that sign, for the four lanes.
+#[inline(always)]
+fn rim(a: &Axial, tube: &TubeLanes) -> (F, F, F) {
+    let over = a
+        .before
+        .select(a.t, a.after.select(a.t - tube.length, F::ZERO));
+    let q0 = (a.e * a.e + over * over).sqrt();
+    let floor = F::splat(1e-300);
+    let q = q0.simd_gt(floor).select(q0, floor);
+    let s = a.e.simd_lt(F::ZERO).select(F::splat(-1.0), F::ONE);
+    (over, q, s)
+}
+
+/// [`tube_point`] for the four lanes of a group.
+#[inline(always)]
+fn group(x: F, y: F, z: F, tube: &TubeLanes) -> Group {
+    let a = axial(x, y, z, tube);
+    let (e, t) = (a.e, a.t);
+    let inv = F::ONE / a.rho;
+    let (nx, ny, nz) = (a.q[0] * inv, a.q[1] * inv, a.q[2] * inv);
+    let outside = a.before | a.after;
     if !outside.any() {
         // Most groups (a scan's points come in order along the surface): the rim's square
         // root and division are only paid where a lane lies beyond a hinge.
@@ -337,15 +376,12 @@ fn group(x: F, y: F, z: F, tube: &TubeLanes) -> Group {
             g: [-nx, -ny, -nz, -nx * t, -ny * t, -nz * t],
         };
     }
-    let over = before.select(t, after.select(t - tube.length, F::ZERO));
-    let q0 = (e * e + over * over).sqrt();
-    let floor = F::splat(1e-300);
-    let q = q0.simd_gt(floor).select(q0, floor);
-    let s = e.simd_lt(F::ZERO).select(F::splat(-1.0), F::ONE);
+    let (over, q, s) = rim(&a, tube);
     let inv_q = s / q;
     let (de, dt) = (e * inv_q, over * inv_q);
     let pick = |inside: F, beyond: F| outside.select(beyond, inside);
     let tde = t * de;
+    let ([dx, dy, dz], [wx, wy, wz]) = (tube.d, a.w);
     Group {
         e: pick(e, s * q),
         g: [
@@ -362,26 +398,13 @@ fn group(x: F, y: F, z: F, tube: &TubeLanes) -> Group {
 /// [`group`]'s residuals alone: [`tube_point_distance`] lane by lane.
 #[inline(always)]
 fn group_distance(x: F, y: F, z: F, tube: &TubeLanes) -> F {
-    let [hx, hy, hz] = tube.h;
-    let [dx, dy, dz] = tube.d;
-    let (wx, wy, wz) = (x - hx, y - hy, z - hz);
-    let t = wx * dx + wy * dy + wz * dz;
-    let (qx, qy, qz) = (wx - dx * t, wy - dy * t, wz - dz * t);
-    let r = (qx * qx + qy * qy + qz * qz).sqrt();
-    let tiny = F::splat(1e-12);
-    let e = r.simd_gt(tiny).select(r, tiny) - tube.radius;
-    let before = t.simd_lt(F::ZERO);
-    let after = t.simd_gt(tube.length);
-    let outside = before | after;
+    let a = axial(x, y, z, tube);
+    let outside = a.before | a.after;
     if !outside.any() {
-        return e;
+        return a.e;
     }
-    let over = before.select(t, after.select(t - tube.length, F::ZERO));
-    let q0 = (e * e + over * over).sqrt();
-    let floor = F::splat(1e-300);
-    let q = q0.simd_gt(floor).select(q0, floor);
-    let s = e.simd_lt(F::ZERO).select(F::splat(-1.0), F::ONE);
-    outside.select(s * q, e)
+    let (_, q, s) = rim(&a, tube);
+    outside.select(s * q, a.e)
 }
 
 /// The normal-equation sums of a cloud against one tube, with the IRLS weight w(r) = ρ′(r)/r,
