@@ -477,9 +477,9 @@ mod tests {
                     .collect()
             })
             .collect();
+        let lanes: Vec<Lanes> = clouds.iter().map(|c| Lanes::new(c)).collect();
         for method in [FitMethod::Paper, FitMethod::Chain] {
             for kind in [LossKind::Squared, LossKind::Cauchy] {
-                let lanes: Vec<Lanes> = clouds.iter().map(|c| Lanes::new(c)).collect();
                 let problem = Problem {
                     clouds: [&lanes[0], &lanes[1], &lanes[2]],
                     radius: [8.0; 3],

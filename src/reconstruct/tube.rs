@@ -86,16 +86,66 @@ impl Lanes {
     }
 }
 
+/// What the residual and its gradient share, for one point: the offset from the hinge, the
+/// position along the axis, the radial offset, its length (at least 1e-12), the residual
+/// between the hinges, and which side of them the point lies on (NaN counting as between).
+struct AxialPoint {
+    // The gradient's parts: read by the tests' point-by-point reference only (and optimised
+    // away from `tube_point_distance`).
+    #[cfg_attr(not(test), allow(dead_code))]
+    w: [f64; 3],
+    t: f64,
+    #[cfg_attr(not(test), allow(dead_code))]
+    q: [f64; 3],
+    #[cfg_attr(not(test), allow(dead_code))]
+    rho: f64,
+    e: f64,
+    before: bool,
+    after: bool,
+}
+
+#[inline(always)]
+fn axial_point(px: f64, py: f64, pz: f64, h: &V3, d: &V3, l: f64, radius: f64) -> AxialPoint {
+    let (wx, wy, wz) = (px - h.x, py - h.y, pz - h.z);
+    let t = wx * d.x + wy * d.y + wz * d.z;
+    let (qx, qy, qz) = (wx - d.x * t, wy - d.y * t, wz - d.z * t);
+    let rho = (qx * qx + qy * qy + qz * qz).sqrt().max(1e-12);
+    AxialPoint {
+        w: [wx, wy, wz],
+        t,
+        q: [qx, qy, qz],
+        rho,
+        e: rho - radius,
+        before: t < 0.0,
+        after: t > l,
+    }
+}
+
+/// Beyond a hinge: how far along the axis, the distance to the rim (at least 1e-300) and the
+/// sign of the radial part, for one point.
+#[inline(always)]
+fn rim_point(a: &AxialPoint, l: f64) -> (f64, f64, f64) {
+    let over = if a.before {
+        a.t
+    } else if a.after {
+        a.t - l
+    } else {
+        0.0
+    };
+    let q = (a.e * a.e + over * over).sqrt().max(1e-300);
+    let s = if a.e < 0.0 { -1.0 } else { 1.0 };
+    (over, q, s)
+}
+
 /// The tube residual and its gradient with respect to the hinge `h` (first three) and to the
-/// direction `d` taken as a free vector (last three), branch-free: both sides of the hinges are
-/// computed and one is selected.
+/// direction `d` taken as a free vector (last three); both sides of the hinges are computed
+/// and one is selected, as the lanes do.
 ///
 /// Between the hinges the residual is the distance to the axis minus the radius, and its
 /// gradient −n (hinge) and −t·n (direction), n the unit radial direction and t the position
 /// along the axis. Beyond a hinge it is the distance to the tube's rim, signed as the radial
 /// part (a gauge: residual and gradient flip together, the least-squares model is the same).
 #[cfg(test)]
-#[inline(always)]
 pub(crate) fn tube_point(
     px: f64,
     py: f64,
@@ -105,26 +155,12 @@ pub(crate) fn tube_point(
     l: f64,
     radius: f64,
 ) -> (f64, [f64; 6]) {
-    let (wx, wy, wz) = (px - h.x, py - h.y, pz - h.z);
-    let t = wx * d.x + wy * d.y + wz * d.z;
-    let (qx, qy, qz) = (wx - d.x * t, wy - d.y * t, wz - d.z * t);
-    let rho = (qx * qx + qy * qy + qz * qz).sqrt().max(1e-12);
-    let inv = 1.0 / rho;
-    let (nx, ny, nz) = (qx * inv, qy * inv, qz * inv);
-    let e = rho - radius;
-    // As `t < 0 { t } else if t > l { t − l } else { inside }`, NaN counting as inside.
-    let before = t < 0.0;
-    let after = t > l;
-    let inside = !before && !after;
-    let over = if before {
-        t
-    } else if after {
-        t - l
-    } else {
-        0.0
-    };
-    let q = (e * e + over * over).sqrt().max(1e-300);
-    let s = if e < 0.0 { -1.0 } else { 1.0 };
+    let a = axial_point(px, py, pz, h, d, l, radius);
+    let (t, e, [wx, wy, wz]) = (a.t, a.e, a.w);
+    let inv = 1.0 / a.rho;
+    let (nx, ny, nz) = (a.q[0] * inv, a.q[1] * inv, a.q[2] * inv);
+    let inside = !a.before && !a.after;
+    let (over, q, s) = rim_point(&a, l);
     let inv_q = s / q;
     // ∂t/∂h = −d, ∂t/∂d = w.
     let (de, dt) = (e * inv_q, over * inv_q);
@@ -153,23 +189,12 @@ pub(crate) fn tube_point_distance(
     l: f64,
     radius: f64,
 ) -> f64 {
-    let (wx, wy, wz) = (px - h.x, py - h.y, pz - h.z);
-    let t = wx * d.x + wy * d.y + wz * d.z;
-    let (qx, qy, qz) = (wx - d.x * t, wy - d.y * t, wz - d.z * t);
-    let rho = (qx * qx + qy * qy + qz * qz).sqrt().max(1e-12);
-    let e = rho - radius;
-    let before = t < 0.0;
-    let after = t > l;
-    let over = if before {
-        t
-    } else if after {
-        t - l
-    } else {
-        0.0
-    };
-    let q = (e * e + over * over).sqrt().max(1e-300);
-    let s = if e < 0.0 { -1.0 } else { 1.0 };
-    if !before && !after { e } else { s * q }
+    let a = axial_point(px, py, pz, h, d, l, radius);
+    if !a.before && !a.after {
+        return a.e;
+    }
+    let (_, q, s) = rim_point(&a, l);
+    s * q
 }
 
 /// Geometric residual of a point to the lateral surface of a tube (hinge `h`, unit direction
