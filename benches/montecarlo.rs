@@ -10,7 +10,8 @@ const TRIALS: u64 = 4;
 fn bench(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
     let s = digitus::scenario::load_file(&path).unwrap();
-    let nominal = digitus::score::nominal_truth(&s).unwrap();
+    let nominal = digitus::run::nominal_truth(&s).unwrap();
+    let run = digitus::run::Run::new(&s).nominal(&nominal);
     let mut g = c.benchmark_group("montecarlo");
     g.sample_size(10);
     g.throughput(Throughput::Elements(TRIALS));
@@ -24,7 +25,7 @@ fn bench(c: &mut Criterion) {
                 pool.install(|| {
                     (0..TRIALS)
                         .into_par_iter()
-                        .map(|i| digitus::study::run_trial(&s, &nominal, i, None))
+                        .map(|i| run.trial(i))
                         .collect::<Vec<_>>()
                 })
             })

@@ -15,9 +15,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("run");
     g.sample_size(10);
     g.bench_function("paper_toml", |b| {
-        b.iter(|| digitus::score::score_run(&s, s.seed).unwrap())
+        b.iter(|| digitus::run::Run::new(&s).report().unwrap())
     });
-    let record = |report: &digitus::score::RunReport, scene: &digitus::score::RunScene| {
+    let record = |report: &digitus::score::RunReport, scene: &digitus::report::RunScene| {
         // As `digitus run` writes it (cli/recording.rs): the uncompressed writer into a file.
         let f = std::fs::File::create(tmp.path().join("recording.rrd")).unwrap();
         let (sink, handle) =
@@ -37,12 +37,12 @@ fn bench(c: &mut Criterion) {
     };
     g.bench_function("paper_toml_recorded", |b| {
         b.iter(|| {
-            let (report, scene) = digitus::score::score_run_scene(&s, s.seed, None, None).unwrap();
+            let (report, scene) = digitus::run::Run::new(&s).report_and_scene().unwrap();
             record(&report, &scene);
         })
     });
     // The recording alone, of a run already scored.
-    let (report, scene) = digitus::score::score_run_scene(&s, s.seed, None, None).unwrap();
+    let (report, scene) = digitus::run::Run::new(&s).report_and_scene().unwrap();
     g.bench_function("recording_only", |b| b.iter(|| record(&report, &scene)));
     g.finish();
 }

@@ -9,35 +9,19 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, anyhow};
-use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
+use anyhow::Context;
 
-use digitus::instrument::{
-    PlyCloud, acquire_laser_clouds, acquire_white_light_clouds, read_inclinometer, write_ply,
+use digitus::exchange::{
+    DatasetTruth, ESTIMATES_HELP, INCLINOMETER_COLUMNS, Manifest, ManifestFile, ManifestFinger,
+    ManifestTable, Paints, PlyCloud, PlyEncoding, read_estimates, read_inclinometer_csv,
+    to_sorted_json_pretty, write_inclinometer_csv, write_ply,
 };
-use digitus::reconstruct::{ExternalPose, NominalFinger, joint_deg_of};
-use digitus::scenario::{Phalanx, Scenario};
-use digitus::score::{
-    SourceSweep, external_angles, inclinometer_sweep, nominal_truth, report_from, truth_deg,
-};
+use digitus::reconstruct::{NominalFinger, estimate_angles};
+use digitus::run::{acquire, nominal_truth, truth_deg};
+use digitus::score::{SourceSweep, inclinometer_sweep, report_from};
+use digitus::{PerPhalanx, PerSource, Phalanx, Source};
 
 use super::{Failure, write_atomic};
-
-/// `truth/truth.json`. Joint angles in degrees per pose: proximal, medial, distal; the
-/// proximal one absolute (scoring makes it relative to each source's reference pose).
-#[derive(Serialize, Deserialize)]
-struct Truth {
-    scenario: Scenario,
-    seed: u64,
-    motor_deg: Vec<f64>,
-    laser_joint_deg: Vec<[f64; 3]>,
-    white_light_joint_deg: Vec<[f64; 3]>,
-    /// Each inclinometer mounting's own sweep (proximal, medial, distal mounting).
-    inclinometer_joint_deg: [Vec<[f64; 3]>; 3],
-    /// The nominal finger (no run-to-run variation), proximal relative to the first pose.
-    nominal_joint_deg: Vec<[f64; 3]>,
-}
 
 fn other(e: impl Into<anyhow::Error>) -> Failure {
     Failure::Other(e.into())
@@ -51,104 +35,74 @@ pub(crate) fn dataset(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), 
     let s = digitus::scenario::load_file(path)?;
     let seed = seed.unwrap_or(s.seed);
     let motor = s.sweep.motor_angles_deg();
-    let acq = |e: digitus::instrument::InstrumentError| other(anyhow!("acquisition: {e}"));
-    let (laser_truth, _, laser) = acquire_laser_clouds(&s, seed).map_err(acq)?;
-    let (wl_truth, _, wl) = acquire_white_light_clouds(&s, seed).map_err(acq)?;
-    let incl = Phalanx::ALL
-        .map(|p| read_inclinometer(&s, seed, p))
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(acq)?;
-    let nominal = nominal_truth(&s).map_err(|e| other(anyhow!(e)))?;
+    let acquired = acquire(&s, seed).map_err(other)?;
+    let nominal = nominal_truth(&s).map_err(other)?;
 
     let mut files = Vec::new();
-    for (k, clouds) in laser.iter().enumerate() {
-        let cloud = PlyCloud {
-            points: clouds.iter().flatten().copied().collect(),
-            labels: Some(
-                clouds
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(j, c)| std::iter::repeat_n(j as i32, c.len()))
-                    .collect(),
-            ),
-            colours: None,
-            comments: vec![format!(
-                "digitus dataset: laser, pose {k}, motor {}°",
+    for (source, run, what) in [
+        (Source::Laser, &acquired.laser, "laser"),
+        (Source::WhiteLight, &acquired.white_light, "white light"),
+    ] {
+        for (k, cloud) in run.clouds.iter().enumerate() {
+            let comments = vec![format!(
+                "digitus dataset: {what}, pose {k}, motor {}°",
                 motor[k]
-            )],
-        };
-        let name = format!("laser/pose_{k:02}.ply");
-        write_atomic(&out.join(&name), &write_ply(&cloud, false).map_err(other)?).map_err(other)?;
-        files.push(json!({"source": "laser", "pose": k, "motor_deg": motor[k], "path": name}));
-    }
-    for (k, (points, colours)) in wl.iter().enumerate() {
-        let cloud = PlyCloud {
-            points: points.clone(),
-            labels: None,
-            colours: Some(colours.clone()),
-            comments: vec![format!(
-                "digitus dataset: white light, pose {k}, motor {}°",
-                motor[k]
-            )],
-        };
-        let name = format!("white_light/pose_{k:02}.ply");
-        write_atomic(&out.join(&name), &write_ply(&cloud, false).map_err(other)?).map_err(other)?;
-        files
-            .push(json!({"source": "white_light", "pose": k, "motor_deg": motor[k], "path": name}));
-    }
-    let mut csv = csv::Writer::from_writer(Vec::new());
-    csv.write_record(["motor_deg", "mounting", "inclination_deg"])
-        .map_err(other)?;
-    for (j, run) in incl.iter().enumerate() {
-        for (k, r) in run.readings_deg.iter().enumerate() {
-            csv.write_record([
-                format!("{}", motor[k]),
-                Phalanx::ALL[j].name().to_string(),
-                r.map(|v| format!("{v}")).unwrap_or_default(),
-            ])
+            )];
+            let bytes = write_ply(
+                &PlyCloud::of_pose(cloud, comments),
+                PlyEncoding::BinaryLittleEndian,
+            )
             .map_err(other)?;
+            let name = format!("{source}/pose_{k:02}.ply");
+            write_atomic(&out.join(&name), &bytes).map_err(other)?;
+            files.push(ManifestFile {
+                source,
+                pose: k,
+                motor_deg: motor[k],
+                path: name,
+            });
         }
     }
-    write_atomic(
-        &out.join("inclinometer.csv"),
-        &csv.into_inner().map_err(|e| other(anyhow!("{e}")))?,
-    )
-    .map_err(other)?;
+    let readings = acquired
+        .inclinometer
+        .as_ref()
+        .map(|r| r.readings_deg.as_slice());
+    let csv = write_inclinometer_csv(&motor, readings).map_err(other)?;
+    write_atomic(&out.join("inclinometer.csv"), &csv).map_err(other)?;
     let f = NominalFinger::from_scenario(&s);
-    let manifest = json!({
-        "dataset": s.name,
-        "finger": {
-            "radius_mm": f.radius_mm,
-            "length_mm": f.length_mm,
-            "phalanges": ["proximal", "medial", "distal"],
+    let manifest = Manifest {
+        dataset: s.name.clone(),
+        finger: ManifestFinger {
+            radius_mm: f.radius_mm,
+            length_mm: f.length_mm,
+            phalanges: Phalanx::ALL,
         },
-        "paints": {
-            "proximal": s.instruments.white_light.colours[0],
-            "medial": s.instruments.white_light.colours[1],
-            "distal": s.instruments.white_light.colours[2],
-            "base": s.instruments.white_light.colours[3],
-            "table": s.instruments.white_light.colours[4],
+        paints: Paints::of(&s.instruments.white_light.colours),
+        motor_deg: motor.clone(),
+        files,
+        inclinometer: ManifestTable {
+            path: "inclinometer.csv",
+            columns: INCLINOMETER_COLUMNS,
         },
-        "motor_deg": motor,
-        "files": files,
-        "inclinometer": {"path": "inclinometer.csv", "columns": ["motor_deg", "mounting", "inclination_deg"]},
-        "estimates": "score with `digitus score DIR --estimates EST.json`: {\"poses\":[{\"source\":\"laser\"|\"white_light\",\"motor_deg\":…,\"joint_deg\":{\"proximal\":…,\"medial\":…,\"distal\":…}}, …]}",
-    });
+        estimates: ESTIMATES_HELP,
+    };
     write_atomic(
         &out.join("manifest.json"),
-        &serde_json::to_vec_pretty(&manifest).map_err(other)?,
+        to_sorted_json_pretty(&manifest).as_bytes(),
     )
     .map_err(other)?;
-    let nominal_deg = nominal.joint_deg();
-    let truth = Truth {
+    let truth = DatasetTruth {
         scenario: s.clone(),
         seed,
         motor_deg: motor.clone(),
-        laser_joint_deg: truth_deg(&laser_truth),
-        white_light_joint_deg: truth_deg(&wl_truth),
-        inclinometer_joint_deg: [0, 1, 2].map(|j| truth_deg(&incl[j].sweep)),
-        nominal_joint_deg: nominal_deg,
+        laser_joint_deg: truth_deg(&acquired.laser.truth),
+        white_light_joint_deg: truth_deg(&acquired.white_light.truth),
+        inclinometer_joint_deg: acquired
+            .inclinometer
+            .as_ref()
+            .map(|r| truth_deg(&r.sweep))
+            .into_array(),
+        nominal_joint_deg: nominal.joint_deg(),
     };
     write_atomic(
         &out.join("truth").join("truth.json"),
@@ -158,142 +112,18 @@ pub(crate) fn dataset(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), 
     outln!(
         "{} — seed {seed}: {} laser and {} white-light clouds, inclinometer.csv and manifest.json in {}; the truth in {}",
         s.name,
-        laser.len(),
-        wl.len(),
+        acquired.laser.clouds.len(),
+        acquired.white_light.clouds.len(),
         out.display(),
         out.join("truth").display()
     );
     Ok(())
 }
 
-fn read_json(path: &Path) -> Result<Value, Failure> {
-    let bytes = std::fs::read(path)
+fn read(path: &Path) -> Result<Vec<u8>, Failure> {
+    std::fs::read(path)
         .with_context(|| format!("{}: cannot read", path.display()))
-        .map_err(input)?;
-    serde_json::from_slice(&bytes)
-        .with_context(|| format!("{}: expected JSON", path.display()))
         .map_err(input)
-}
-
-/// The estimates of one source, per pose of the sweep, with a reason for every pose that has
-/// none (missing, malformed, duplicated).
-fn estimates_of(
-    file: &str,
-    entries: &[Value],
-    source: &str,
-    motor: &[f64],
-    problems: &mut Vec<String>,
-) -> Vec<Result<ExternalPose, String>> {
-    let mut out: Vec<Option<Result<ExternalPose, String>>> = vec![None; motor.len()];
-    let mut first: Vec<Option<usize>> = vec![None; motor.len()];
-    for (i, e) in entries.iter().enumerate() {
-        let at = format!("{file}: poses[{i}]");
-        let found = |v: Option<&Value>| v.map_or("nothing".to_string(), |v| v.to_string());
-        let src = e.get("source").and_then(Value::as_str);
-        if !matches!(src, Some("laser" | "white_light")) {
-            // Reported once, with the laser's pass.
-            if source == "laser" {
-                problems.push(format!(
-                    "{at}: expected \"source\": \"laser\" or \"white_light\", found {}",
-                    found(e.get("source"))
-                ));
-            }
-            continue;
-        }
-        if src != Some(source) {
-            continue;
-        }
-        let Some(m) = e.get("motor_deg").and_then(Value::as_f64) else {
-            problems.push(format!(
-                "{at}: expected a number \"motor_deg\", found {}",
-                found(e.get("motor_deg"))
-            ));
-            continue;
-        };
-        let Some(k) = motor.iter().position(|x| (x - m).abs() < 1e-6) else {
-            problems.push(format!(
-                "{at}: motor_deg {m} is not a pose of the sweep ({motor:?})"
-            ));
-            continue;
-        };
-        let parsed = e
-            .get("joint_deg")
-            .ok_or_else(|| format!("{at}: joint_deg: missing"))
-            .and_then(|j| joint_deg_of(j, &format!("{at}: joint_deg")))
-            .and_then(|joint_deg| {
-                let axes = match e.get("axes") {
-                    None | Some(Value::Null) => None,
-                    Some(a) => Some(axes_of(a).map_err(|why| format!("{at}: axes: {why}"))?),
-                };
-                Ok(ExternalPose { joint_deg, axes })
-            });
-        out[k] = Some(match first[k] {
-            Some(f) => Err(format!(
-                "{file}: two estimates for {source} at {m}°: poses[{f}] and poses[{i}]"
-            )),
-            None => parsed,
-        });
-        first[k].get_or_insert(i);
-    }
-    out.into_iter()
-        .enumerate()
-        .map(|(k, r)| {
-            r.unwrap_or_else(|| Err(format!("{file}: no estimate for {source} at {}°", motor[k])))
-        })
-        .collect()
-}
-
-fn axes_of(a: &Value) -> Result<[[f64; 3]; 3], String> {
-    let a = a
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or("expected three [x, y, z] directions (proximal, medial, distal)")?;
-    let v = |x: &Value| -> Result<[f64; 3], String> {
-        let x = x.get("direction").unwrap_or(x);
-        let c = x
-            .as_array()
-            .filter(|c| c.len() == 3 && c.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)))
-            .ok_or_else(|| format!("expected [x, y, z], found {x}"))?;
-        Ok([0, 1, 2].map(|i| c[i].as_f64().unwrap()))
-    };
-    Ok([v(&a[0])?, v(&a[1])?, v(&a[2])?])
-}
-
-fn inclinometer_of(path: &Path, motor: &[f64]) -> Result<[Vec<Option<f64>>; 3], Failure> {
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("{}: cannot read", path.display()))
-        .map_err(input)?;
-    let mut out: [Vec<Option<f64>>; 3] = std::array::from_fn(|_| vec![None; motor.len()]);
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec
-            .with_context(|| format!("{}: row {}", path.display(), i + 2))
-            .map_err(input)?;
-        let bad = |what: &str| {
-            input(anyhow!(
-                "{}: row {}: expected {what}, found `{}`",
-                path.display(),
-                i + 2,
-                rec.iter().collect::<Vec<_>>().join(",")
-            ))
-        };
-        let m: f64 = rec
-            .get(0)
-            .and_then(|v| v.parse().ok())
-            .ok_or_else(|| bad("a motor_deg"))?;
-        let k = motor
-            .iter()
-            .position(|x| (x - m).abs() < 1e-6)
-            .ok_or_else(|| bad("a motor angle of the sweep"))?;
-        let j = Phalanx::ALL
-            .iter()
-            .position(|p| Some(p.name()) == rec.get(1))
-            .ok_or_else(|| bad("a mounting: proximal, medial or distal"))?;
-        out[j][k] = match rec.get(2).unwrap_or("") {
-            "" => None,
-            v => Some(v.parse().map_err(|_| bad("an inclination_deg"))?),
-        };
-    }
-    Ok(out)
 }
 
 pub(crate) fn score(
@@ -303,45 +133,41 @@ pub(crate) fn score(
     recording: &super::recording::RecordingArgs,
 ) -> Result<(), Failure> {
     let truth_path = dir.join("truth").join("truth.json");
-    let truth: Truth = serde_json::from_value(read_json(&truth_path)?)
-        .with_context(|| format!("{}: expected a digitus dataset truth", truth_path.display()))
+    let truth = DatasetTruth::read(&read(&truth_path)?, &truth_path.display().to_string())
         .map_err(input)?;
     let s = &truth.scenario;
     let motor = &truth.motor_deg;
-    let est = read_json(estimates)?;
     let file = estimates.display().to_string();
-    let entries = est
-        .get("poses")
-        .and_then(Value::as_array)
-        .ok_or_else(|| input(anyhow!("{file}: expected {{\"poses\": [ … ]}} at the top")))?;
-    let mut problems = Vec::new();
-    let laser = estimates_of(&file, entries, "laser", motor, &mut problems);
-    let wl = estimates_of(&file, entries, "white_light", motor, &mut problems);
-    for p in &problems {
+    let est = read_estimates(&read(estimates)?, &file, motor).map_err(input)?;
+    for p in &est.problems {
         eprintln!("warning: {p}");
     }
-    let readings = inclinometer_of(&dir.join("inclinometer.csv"), motor)?;
-    let sweep = |r: &[Result<ExternalPose, String>], t: &[[f64; 3]]| SourceSweep {
-        angles: external_angles(r),
-        truth_deg: t.to_vec(),
-        points: vec![None; r.len()],
-    };
-    let incl = inclinometer_sweep(
-        [0, 1, 2].map(|j| readings[j].as_slice()),
-        [0, 1, 2].map(|j| truth.inclinometer_joint_deg[j].as_slice()),
+    let csv_path = dir.join("inclinometer.csv");
+    let readings = read_inclinometer_csv(&read(&csv_path)?, &csv_path.display().to_string(), motor)
+        .map_err(input)?;
+    let sweep =
+        |r: &[Result<digitus::reconstruct::PoseEstimate, String>], t: &[[f64; 3]]| SourceSweep {
+            angles: estimate_angles(r),
+            truth_deg: t.to_vec(),
+            points: vec![None; r.len()],
+        };
+    let mount_truth = PerPhalanx::from_array(truth.inclinometer_joint_deg.clone());
+    let inclinometer = inclinometer_sweep(
+        readings.as_ref().map(Vec::as_slice),
+        mount_truth.as_ref().map(Vec::as_slice),
     );
     let mut report = report_from(
         s,
         truth.seed,
-        [
-            sweep(&laser, &truth.laser_joint_deg),
-            sweep(&wl, &truth.white_light_joint_deg),
-            incl,
-        ],
+        PerSource {
+            laser: sweep(&est.laser, &truth.laser_joint_deg),
+            white_light: sweep(&est.white_light, &truth.white_light_joint_deg),
+            inclinometer,
+        },
         &truth.nominal_joint_deg,
     );
     report.estimates = Some(format!("estimates: {file}"));
-    report.estimate_problems = problems;
+    report.estimate_problems = est.problems;
     let out = out.unwrap_or_else(|| dir.join("score"));
     // No clouds or fits here: the recording holds the numbers and the summary.
     let rec = super::recording::Recording::start(

@@ -7,10 +7,9 @@ use std::time::Instant;
 
 use anyhow::anyhow;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+use digitus::run::Run;
+use digitus::study::{GateResult, MemorySink, StudyMode, StudyPlan, evaluate_gates, gates_need};
 use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
-use rayon::prelude::*;
-
-use digitus::study::{GateResult, evaluate_gates, gates_need, run_trial, summarize};
 
 use super::{Failure, write_atomic};
 
@@ -31,29 +30,31 @@ fn check(path: &Path, reconstructor: Option<&str>) -> Result<Checked, Failure> {
         )));
     };
     let (need_run, need_study) = gates_need(&g);
-    let run = if need_run {
-        Some(
-            digitus::score::score_run_using(&s, s.seed, None, external.as_ref())
-                .map_err(|e| Failure::Other(e.into()))?,
-        )
+    let mut run = Run::new(&s);
+    if let Some(ext) = &external {
+        run = run.reconstructor(ext);
+    }
+    let report = if need_run {
+        Some(run.report().map_err(|e| Failure::Other(e.into()))?)
     } else {
         None
     };
     let study = match (&g.montecarlo, need_study) {
         (Some(m), true) => {
-            let nominal =
-                digitus::score::nominal_truth(&s).map_err(|e| Failure::Other(e.into()))?;
-            let records: Vec<_> = (0..m.trials as u64)
-                .into_par_iter()
-                .map(|i| run_trial(&s, &nominal, i, external.as_ref()))
-                .collect();
-            Some(summarize(&s, &records))
+            let plan = StudyPlan {
+                mode: StudyMode::Fixed { trials: m.trials },
+                shard: None,
+            };
+            Some(
+                run.study(&plan, Vec::new(), &MemorySink::new())
+                    .map_err(|e| Failure::Other(e.into()))?,
+            )
         }
         _ => None,
     };
     Ok(Checked {
         name: path.display().to_string(),
-        results: evaluate_gates(&g, run.as_ref(), study.as_ref()),
+        results: evaluate_gates(&g, report.as_ref(), study.as_ref()),
         seconds: start.elapsed().as_secs_f64(),
     })
 }

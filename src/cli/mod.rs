@@ -177,10 +177,10 @@ impl From<digitus::scenario::ScenarioError> for Failure {
 pub(crate) fn external(
     command: Option<&str>,
     s: &digitus::scenario::Scenario,
-) -> Result<Option<digitus::reconstruct::ExternalReconstructor>, Failure> {
+) -> Result<Option<digitus::run::ExternalReconstructor>, Failure> {
     command
         .map(|c| {
-            digitus::reconstruct::ExternalReconstructor::parse(
+            digitus::run::ExternalReconstructor::parse(
                 c,
                 std::time::Duration::from_secs_f64(s.reconstruct.external_timeout_s),
             )

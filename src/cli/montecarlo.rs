@@ -6,22 +6,20 @@
 //! `[[montecarlo.sweep]]` the folder holds one such study per grid point under `grid/NNN/`,
 //! and `sensitivity.json` with `plots/sensitivity_<key>.svg`.
 
-use std::fs::OpenOptions;
-use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
-use anyhow::{Context, anyhow};
+use anyhow::anyhow;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-use digitus::reconstruct::ExternalReconstructor;
+use digitus::run::{ExternalReconstructor, Run};
 use digitus::scenario::Scenario;
-use digitus::score::{NominalTruth, nominal_truth};
 use digitus::study::{
-    StudySummary, TrialRecord, adaptive_check, grid_points, run_trial, summarize,
+    JsonlSink, Shard, StudyError, StudyHeader, StudyMode, StudyPlan, StudySummary, TrialRecord,
+    TrialSink, grid_points, header_path, merge_records, read_header, read_records, records_jsonl,
+    summarize, trials_path,
 };
+use digitus::{Phalanx, Source};
 
 use super::recording::{Recording, RecordingArgs};
 use super::{Failure, write_atomic};
@@ -43,7 +41,7 @@ pub(crate) struct MonteCarloArgs {
     threads: Option<usize>,
     /// Run only shard K of N (trials with index ≡ K − 1 mod N), e.g. `--shard 2/4`.
     #[arg(long, value_parser = parse_shard)]
-    shard: Option<(u64, u64)>,
+    shard: Option<Shard>,
     /// Continue the study in --out from its trials.jsonl.
     #[arg(long)]
     resume: bool,
@@ -57,7 +55,7 @@ pub(crate) struct MonteCarloArgs {
     recording: RecordingArgs,
 }
 
-fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+fn parse_shard(s: &str) -> Result<Shard, String> {
     let (k, n) = s
         .split_once('/')
         .ok_or_else(|| format!("expected K/N (for example 1/2), found `{s}`"))?;
@@ -69,35 +67,7 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{n}`: expected a whole number"))?;
-    if n == 0 || k == 0 || k > n {
-        return Err(format!("expected 1 ≤ K ≤ N, found {k}/{n}"));
-    }
-    Ok((k, n))
-}
-
-/// How the trials are chosen.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "mode", rename_all = "snake_case")]
-enum Mode {
-    Fixed {
-        trials: usize,
-    },
-    Adaptive {
-        batch: usize,
-        max_trials: usize,
-        ndig: u32,
-    },
-}
-
-/// `study.json`: what a study folder holds, checked on --resume and by merge.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct StudyHeader {
-    scenario: Scenario,
-    #[serde(flatten)]
-    mode: Mode,
-    shard: Option<(u64, u64)>,
-    /// The external reconstructor's command line, if one replaced the built-in pipeline.
-    reconstructor: Option<String>,
+    Shard::new(k, n).ok_or_else(|| format!("expected 1 ≤ K ≤ N, found {k}/{n}"))
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {
@@ -108,138 +78,72 @@ fn other(e: impl Into<anyhow::Error>) -> Failure {
     Failure::Other(e.into())
 }
 
-/// The records of `path` (a trials.jsonl), dropping a last line cut short by a kill and
-/// truncating the file to the complete lines.
-fn read_records(path: &Path) -> anyhow::Result<Vec<TrialRecord>> {
-    let Ok(f) = std::fs::File::open(path) else {
-        return Ok(Vec::new());
-    };
-    let mut records = Vec::new();
-    let mut good = 0u64;
-    let mut reader = std::io::BufReader::new(f);
-    let mut line = String::new();
-    let mut number = 0usize;
-    loop {
-        line.clear();
-        let n = reader.read_line(&mut line)?;
-        if n == 0 {
-            break;
-        }
-        number += 1;
-        if !line.ends_with('\n') {
-            break; // cut short: the process died while writing it
-        }
-        let r: TrialRecord = serde_json::from_str(line.trim_end())
-            .with_context(|| format!("{}:{number}: expected a trial record", path.display()))?;
-        records.push(r);
-        good += n as u64;
+fn study_error(e: StudyError) -> Failure {
+    match e {
+        StudyError::Folder(_) => input(e),
+        _ => other(e),
     }
-    let len = std::fs::metadata(path)?.len();
-    if good < len {
-        OpenOptions::new().write(true).open(path)?.set_len(good)?;
+}
+
+/// The study's sink: each finished trial into the recording first (a study interrupted in
+/// between has the trial in its recording and runs it again on --resume), then appended to
+/// trials.jsonl, then counted on the progress bar.
+struct FolderSink<'a> {
+    file: JsonlSink,
+    bar: indicatif::ProgressBar,
+    recording: Option<&'a Recording>,
+}
+
+impl TrialSink for FolderSink<'_> {
+    fn record(&self, r: &TrialRecord) -> Result<(), StudyError> {
+        if let Some(rec) = self.recording {
+            rec.each(|s| digitus::report::record_trial(s, r))
+                .map_err(|e| StudyError::Sink(format!("recording: {e:#}")))?;
+        }
+        self.file.record(r)?;
+        self.bar.inc(1);
+        Ok(())
     }
-    Ok(records)
-}
-
-fn header_path(dir: &Path) -> PathBuf {
-    dir.join("study.json")
-}
-
-fn read_header(dir: &Path) -> anyhow::Result<StudyHeader> {
-    let p = header_path(dir);
-    let bytes = std::fs::read(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-    serde_json::from_slice(&bytes)
-        .with_context(|| format!("{}: expected a digitus study header", p.display()))
-}
-
-/// Runs `indices` (the ones not yet in `records`) and appends each record to `file` as soon
-/// as it is done.
-fn run_batch(
-    s: &Scenario,
-    nominal: &NominalTruth,
-    external: Option<&ExternalReconstructor>,
-    indices: Vec<u64>,
-    file: &Mutex<std::fs::File>,
-    bar: &indicatif::ProgressBar,
-    rec: Option<&Recording>,
-) -> anyhow::Result<Vec<TrialRecord>> {
-    indices
-        .into_par_iter()
-        .map(|i| {
-            let r = run_trial(s, nominal, i, external);
-            // Into the recording first: a study interrupted in between has the trial in its
-            // recording and runs it again on --resume.
-            if let Some(rec) = rec {
-                rec.each(|s| digitus::report::record_trial(s, &r))?;
-            }
-            let mut line = serde_json::to_string(&r)?;
-            line.push('\n');
-            {
-                let mut f = file
-                    .lock()
-                    .map_err(|_| anyhow!("trials file lock poisoned"))?;
-                f.write_all(line.as_bytes())?;
-                f.flush()?;
-            }
-            bar.inc(1);
-            Ok(r)
-        })
-        .collect()
 }
 
 /// One study in `dir`.
 fn study(
     s: &Scenario,
     dir: &Path,
-    mode: Mode,
-    shard: Option<(u64, u64)>,
+    plan: &StudyPlan,
     resume: bool,
     external: Option<&ExternalReconstructor>,
     recording: &RecordingArgs,
 ) -> Result<StudySummary, Failure> {
     let header = StudyHeader {
         scenario: s.clone(),
-        mode: mode.clone(),
-        shard,
+        mode: plan.mode.clone(),
+        shard: plan.shard,
         reconstructor: external.map(|e| e.argv.join(" ")),
     };
-    let trials_path = dir.join("trials.jsonl");
+    let trials = trials_path(dir);
     if resume {
-        let old = read_header(dir).map_err(input)?;
-        // A fixed-size study may be resumed with more (or fewer) trials: trial i is the same
-        // trial in both.
-        let same = match (&old.mode, &header.mode) {
-            (Mode::Fixed { .. }, Mode::Fixed { .. }) => {
-                old.scenario == header.scenario
-                    && old.shard == header.shard
-                    && old.reconstructor == header.reconstructor
-            }
-            _ => old == header,
-        };
-        if !same {
+        let old = read_header(dir).map_err(study_error)?;
+        if !header.resumes(&old) {
             return Err(input(anyhow!(
                 "{}: holds a study of another scenario, mode or shard; resume it with the same \
                  scenario and options, or choose another --out",
                 header_path(dir).display()
             )));
         }
-        let json = serde_json::to_vec_pretty(&header).map_err(other)?;
-        write_atomic(&header_path(dir), &json).map_err(other)?;
-    } else {
-        if std::fs::metadata(&trials_path).is_ok_and(|m| m.len() > 0) {
-            return Err(input(anyhow!(
-                "{}: a study is already there; pass --resume to continue it, or choose another --out",
-                trials_path.display()
-            )));
-        }
-        let json = serde_json::to_vec_pretty(&header).map_err(other)?;
-        write_atomic(&header_path(dir), &json).map_err(other)?;
+    } else if std::fs::metadata(&trials).is_ok_and(|m| m.len() > 0) {
+        return Err(input(anyhow!(
+            "{}: a study is already there; pass --resume to continue it, or choose another --out",
+            trials.display()
+        )));
     }
-    let mut records = read_records(&trials_path).map_err(input)?;
-    records.sort_by_key(|r| r.trial);
-    records.dedup_by_key(|r| r.trial);
-    if let Mode::Fixed { trials } = mode {
-        records.retain(|r| r.trial < trials as u64);
+    let json = serde_json::to_vec_pretty(&header).map_err(other)?;
+    write_atomic(&header_path(dir), &json).map_err(other)?;
+    let mut prior = read_records(&trials).map_err(study_error)?;
+    prior.sort_by_key(|r| r.trial);
+    prior.dedup_by_key(|r| r.trial);
+    if let StudyMode::Fixed { trials } = plan.mode {
+        prior.retain(|r| r.trial < trials as u64);
     }
     let rec = Recording::start(
         recording,
@@ -249,78 +153,42 @@ fn study(
     )?;
     if let Some(rec) = &rec {
         // A resumed study's recording holds every trial, the earlier ones too.
-        for r in &records {
+        for r in &prior {
             rec.each(|s| digitus::report::record_trial(s, r))
                 .map_err(|e| other(anyhow!(e)))?;
         }
     }
-    let file = Mutex::new(
-        OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&trials_path)
-            .with_context(|| format!("opening {}", trials_path.display()))
-            .map_err(other)?,
+    let bar = indicatif::ProgressBar::new(match plan.mode {
+        StudyMode::Fixed { trials } => (0..trials as u64)
+            .filter(|&i| plan.shard.is_none_or(|sh| sh.contains(i)))
+            .filter(|i| prior.binary_search_by_key(i, |r| r.trial).is_err())
+            .count() as u64,
+        StudyMode::Adaptive { max_trials, .. } => max_trials as u64,
+    });
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} {bar:40} {pos}/{len} trials, {elapsed} (eta {eta})",
+        )
+        .expect("progress template"),
     );
-    let nominal = nominal_truth(s).map_err(|e| other(anyhow!(e)))?;
-    let in_shard = |i: &u64| shard.is_none_or(|(k, n)| i % n == k - 1);
-    let done =
-        |records: &[TrialRecord], i: u64| records.binary_search_by_key(&i, |r| r.trial).is_ok();
-    let bar = |n: u64| {
-        let b = indicatif::ProgressBar::new(n);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{msg} {bar:40} {pos}/{len} trials, {elapsed} (eta {eta})",
-            )
-            .expect("progress template"),
-        );
-        b.set_message(s.name.clone());
-        b
-    };
-    let mut adaptive = None;
-    match mode {
-        Mode::Fixed { trials } => {
-            let pending: Vec<u64> = (0..trials as u64)
-                .filter(in_shard)
-                .filter(|&i| !done(&records, i))
-                .collect();
-            let b = bar(pending.len() as u64);
-            let new = run_batch(s, &nominal, external, pending, &file, &b, rec.as_ref())
-                .map_err(other)?;
-            b.finish_and_clear();
-            records.extend(new);
-        }
-        Mode::Adaptive {
-            batch,
-            max_trials,
-            ndig,
-        } => {
-            let b = bar(max_trials as u64);
-            b.set_position(records.len() as u64);
-            loop {
-                records.sort_by_key(|r| r.trial);
-                let complete = records.len() / batch * batch;
-                let report = adaptive_check(&records[..complete], batch, ndig);
-                let at_limit = complete >= max_trials;
-                if report.stable || at_limit {
-                    let mut report = report;
-                    report.stopped_at_limit = !report.stable;
-                    records.truncate(complete);
-                    adaptive = Some(report);
-                    break;
-                }
-                let next: Vec<u64> = (complete as u64..(complete + batch) as u64)
-                    .filter(|&i| !done(&records, i))
-                    .collect();
-                let new = run_batch(s, &nominal, external, next, &file, &b, rec.as_ref())
-                    .map_err(other)?;
-                records.extend(new);
-            }
-            b.finish_and_clear();
-        }
+    bar.set_message(s.name.clone());
+    if let StudyMode::Adaptive { .. } = plan.mode {
+        bar.set_position(prior.len() as u64);
     }
-    let mut summary = summarize(s, &records);
-    summary.adaptive = adaptive;
+    let sink = FolderSink {
+        file: JsonlSink::append(&trials).map_err(study_error)?,
+        bar,
+        recording: rec.as_ref(),
+    };
+    let mut run = Run::new(s);
+    if let Some(ext) = external {
+        run = run.reconstructor(ext);
+    }
+    let summary = run.study(plan, prior, &sink).map_err(|e| match e {
+        digitus::run::RunError::Study(e) => study_error(e),
+        e => other(e),
+    })?;
+    sink.bar.finish_and_clear();
     let json = serde_json::to_vec_pretty(&summary).map_err(other)?;
     write_atomic(&dir.join("summary.json"), &json).map_err(other)?;
     if let Some(rec) = rec {
@@ -354,19 +222,13 @@ fn table(summary: &StudySummary) -> String {
         "2.5–97.5 % °",
         "CRLB °",
     ]);
-    let sources = [
-        ("laser", &summary.error_deg.laser),
-        ("white_light", &summary.error_deg.white_light),
-        ("inclinometer", &summary.error_deg.inclinometer),
-    ];
-    for (i, (name, e)) in sources.iter().enumerate() {
-        for (j, d) in e.to_array().iter().enumerate() {
-            let crlb = if i == 0 {
-                summary.cramer_rao.laser.to_array()[j].map(|c| c.bound_deg)
-            } else {
-                None
+    for (source, e) in summary.error_deg.iter() {
+        for (p, d) in e.iter() {
+            let crlb = match source {
+                Source::Laser => summary.cramer_rao.laser[p].map(|c| c.bound_deg),
+                _ => None,
             };
-            let mut row = vec![name.to_string(), ["proximal", "medial", "distal"][j].into()];
+            let mut row = vec![source.to_string(), p.to_string()];
             match d {
                 Some(d) => row.extend([
                     format!("{:.4}", d.rms),
@@ -381,10 +243,10 @@ fn table(summary: &StudySummary) -> String {
             t.add_row(row);
         }
     }
-    let fig11 = |d: &digitus::score::PerPhalanx<Option<digitus::study::Distribution>>| {
-        d.to_array()
-            .map(|d| {
-                d.map(|d| format!("{:.2} ({:.2}–{:.2})", d.median, d.p2_5, d.p97_5))
+    let fig11 = |d: &digitus::PerPhalanx<Option<digitus::study::Distribution>>| {
+        Phalanx::ALL
+            .map(|p| {
+                d[p].map(|d| format!("{:.2} ({:.2}–{:.2})", d.median, d.p2_5, d.p97_5))
                     .unwrap_or_else(|| "–".into())
             })
             .join(" / ")
@@ -410,7 +272,7 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
     }
     let mc = &s.montecarlo;
     let mode = if a.adaptive {
-        Mode::Adaptive {
+        StudyMode::Adaptive {
             batch: mc.batch,
             max_trials: mc.max_trials,
             ndig: a.ndig.unwrap_or(mc.ndig),
@@ -422,7 +284,11 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
                 "--trials: expected at least 2, found {trials}"
             )));
         }
-        Mode::Fixed { trials }
+        StudyMode::Fixed { trials }
+    };
+    let plan = StudyPlan {
+        mode,
+        shard: a.shard,
     };
     if let Some(n) = a.ndig
         && !(1..=6).contains(&n)
@@ -437,8 +303,12 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
     let external = super::external(a.reconstructor.as_deref(), &s)?;
     pool.install(|| {
         if grid.is_empty() {
-            let summary = study(&s, &dir, mode, a.shard, a.resume, external.as_ref(), &a.recording)?;
-            outln!("{}\nwrote {}", table(&summary), dir.join("summary.json").display());
+            let summary = study(&s, &dir, &plan, a.resume, external.as_ref(), &a.recording)?;
+            outln!(
+                "{}\nwrote {}",
+                table(&summary),
+                dir.join("summary.json").display()
+            );
             return Ok(());
         }
         let mut done = Vec::new();
@@ -448,52 +318,82 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
             let summary = study(
                 &sub,
                 &sub_dir,
-                mode.clone(),
-                a.shard,
+                &plan,
                 a.resume,
                 external.as_ref(),
                 &a.recording,
             )?;
             let label: Vec<String> = p.values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-            outln!("{}: {}\n{}", sub_dir.display(), label.join(", "), table(&summary));
+            outln!(
+                "{}: {}\n{}",
+                sub_dir.display(),
+                label.join(", "),
+                table(&summary)
+            );
             done.push((p.clone(), summary));
         }
-        let json = serde_json::to_vec_pretty(&serde_json::json!({
-            "scenario": s.name,
-            "seed": s.seed,
-            "points": done.iter().map(|(p, st)| serde_json::json!({
-                "index": p.index,
-                "values": p.values.iter().map(|(k, v)| (k.clone(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
-                "dir": format!("grid/{:03}", p.index),
-                "error_deg": st.error_deg,
-            })).collect::<Vec<_>>(),
-        }))
-        .map_err(other)?;
+        let doc = Sensitivity {
+            scenario: s.name.clone(),
+            seed: s.seed,
+            points: done
+                .iter()
+                .map(|(p, st)| SensitivityPoint {
+                    index: p.index,
+                    values: p.values.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                    dir: format!("grid/{:03}", p.index),
+                    error_deg: st.error_deg.clone(),
+                })
+                .collect(),
+        };
+        let json = digitus::exchange::to_sorted_json_pretty(&doc).into_bytes();
         write_atomic(&dir.join("sensitivity.json"), &json).map_err(other)?;
         for key in s.montecarlo.sweep.iter().map(|p| &p.key) {
             let points: Vec<(f64, &StudySummary)> = done
                 .iter()
-                .filter_map(|(p, st)| p.values.iter().find(|(k, _)| k == key).map(|(_, v)| (*v, st)))
+                .filter_map(|(p, st)| {
+                    p.values
+                        .iter()
+                        .find(|(k, _)| k == key)
+                        .map(|(_, v)| (*v, st))
+                })
                 .collect();
             let fig = digitus::report::sensitivity(key, &points).map_err(|e| other(anyhow!(e)))?;
-            write_atomic(&dir.join("plots").join(&fig.file_name), fig.svg.as_bytes()).map_err(other)?;
+            write_atomic(&dir.join("plots").join(&fig.file_name), fig.svg.as_bytes())
+                .map_err(other)?;
         }
-        outln!("wrote {} and {}", dir.join("sensitivity.json").display(), dir.join("plots").display());
+        outln!(
+            "wrote {} and {}",
+            dir.join("sensitivity.json").display(),
+            dir.join("plots").display()
+        );
         Ok(())
     })
+}
+
+/// `sensitivity.json`: a parameter sweep's grid points and their pooled errors.
+#[derive(Serialize)]
+struct Sensitivity {
+    scenario: String,
+    seed: u64,
+    points: Vec<SensitivityPoint>,
+}
+
+#[derive(Serialize)]
+struct SensitivityPoint {
+    index: usize,
+    values: std::collections::BTreeMap<String, f64>,
+    dir: String,
+    error_deg: digitus::PerSource<digitus::PerPhalanx<Option<digitus::study::Distribution>>>,
 }
 
 /// `digitus merge DIR… --out DIR`: the shards' trials as one study.
 pub(crate) fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
     let mut header: Option<StudyHeader> = None;
-    let mut records: Vec<TrialRecord> = Vec::new();
+    let mut shards = Vec::new();
     for d in dirs {
-        let h = read_header(d).map_err(input)?;
+        let h = read_header(d).map_err(study_error)?;
         if let Some(first) = &header {
-            if first.scenario != h.scenario
-                || first.mode != h.mode
-                || first.reconstructor != h.reconstructor
-            {
+            if !first.same_study(&h) {
                 return Err(input(anyhow!(
                     "{}: a study of another scenario or mode than {}",
                     header_path(d).display(),
@@ -503,33 +403,19 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
         } else {
             header = Some(h);
         }
-        records.extend(read_records(&d.join("trials.jsonl")).map_err(input)?);
+        shards.push(read_records(&trials_path(d)).map_err(study_error)?);
     }
     let Some(mut header) = header else {
         return Err(input(anyhow!("merge: expected at least one study folder")));
     };
-    records.sort_by_key(|r| r.trial);
-    for w in records.windows(2) {
-        if w[0].trial == w[1].trial && w[0] != w[1] {
-            return Err(input(anyhow!(
-                "trial {} differs between two of the folders: they are not shards of one study",
-                w[0].trial
-            )));
-        }
-    }
-    records.dedup_by_key(|r| r.trial);
+    let records = merge_records(shards).map_err(study_error)?;
     header.shard = None;
-    let mut lines = String::new();
-    for r in &records {
-        lines.push_str(&serde_json::to_string(r).map_err(other)?);
-        lines.push('\n');
-    }
     write_atomic(
         &header_path(out),
         &serde_json::to_vec_pretty(&header).map_err(other)?,
     )
     .map_err(other)?;
-    write_atomic(&out.join("trials.jsonl"), lines.as_bytes()).map_err(other)?;
+    write_atomic(&trials_path(out), records_jsonl(&records).as_bytes()).map_err(other)?;
     let summary = summarize(&header.scenario, &records);
     write_atomic(
         &out.join("summary.json"),

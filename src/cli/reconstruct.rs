@@ -6,11 +6,14 @@
 use std::path::{Path, PathBuf};
 
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
-use serde_json::json;
 
-use digitus::instrument::{Instrument, PlyCloud, read_ply};
-use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View};
-use digitus::scenario::{FitMethod, Phalanx};
+use digitus::exchange::{
+    AxisDocument, PlyCloud, PoseDocument, ReconstructDocument, read_ply, to_sorted_json_pretty,
+};
+use digitus::instrument::Instrument;
+use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, PoseReconstruction, View};
+use digitus::scenario::FitMethod;
+use digitus::{PerPhalanx, Phalanx};
 
 use super::Failure;
 
@@ -49,34 +52,21 @@ fn read(path: &Path) -> Result<PlyCloud, String> {
 /// A laser PLY with a `label` per vertex: 0 proximal, 1 medial, 2 distal; other labels are not
 /// the finger and are left out.
 fn labelled(path: &Path) -> Result<PoseCloud, String> {
-    let c = read(path)?;
-    let labels = c.labels.ok_or_else(|| {
+    read(path)?.into_labelled().ok_or_else(|| {
         format!(
             "{}: expected a `label` vertex property (0 proximal, 1 medial, 2 distal) in a laser cloud; \
              give per-phalanx files with --proximal/--medial/--distal otherwise",
             path.display()
         )
-    })?;
-    let mut clouds: [Vec<[f64; 3]>; 3] = Default::default();
-    for (p, l) in c.points.into_iter().zip(labels) {
-        if (0..3).contains(&l) {
-            clouds[l as usize].push(p);
-        }
-    }
-    Ok(PoseCloud::Labelled(clouds))
+    })
 }
 
 fn coloured(path: &Path) -> Result<PoseCloud, String> {
-    let c = read(path)?;
-    let colours = c.colours.ok_or_else(|| {
+    read(path)?.into_coloured().ok_or_else(|| {
         format!(
             "{}: expected red, green and blue vertex properties in a white-light cloud",
             path.display()
         )
-    })?;
-    Ok(PoseCloud::Coloured {
-        points: c.points,
-        colours,
     })
 }
 
@@ -91,6 +81,193 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
         .instrument
         .parse()
         .map_err(|e: digitus::instrument::InstrumentError| Failure::Input(e.into()))?;
+    let inputs = inputs(&a, instrument)?;
+    let pipeline = Pipeline {
+        finger: NominalFinger::from_scenario(&s),
+        settings: &s.reconstruct,
+        view: match instrument {
+            Instrument::Laser => View::Complete,
+            Instrument::WhiteLight => View::Partial,
+        },
+        paints: &s.instruments.white_light.colours,
+    };
+    // Unreadable files become failed poses; the readable ones go through the pipeline together,
+    // so that the first of them is the proximal reference.
+    let mut readable: Vec<PoseCloud> = Vec::new();
+    let inputs: Vec<(String, Result<(), String>)> = inputs
+        .into_iter()
+        .map(|(name, cloud)| {
+            let status = cloud.map(|c| readable.push(c));
+            (name, status)
+        })
+        .collect();
+    let sweep = pipeline.sweep(&readable);
+    let mut results = sweep.poses.into_iter();
+    let mut angle_iter = sweep
+        .angles
+        .as_ref()
+        .map(|a| a.joint_deg.clone())
+        .unwrap_or_default()
+        .into_iter();
+    let mut failed = 0;
+    let mut rows: Vec<Row> = Vec::new();
+    for (name, cloud) in &inputs {
+        let outcome = match cloud {
+            Err(e) => Err(e.clone()),
+            Ok(_) => {
+                let pose = results.next().expect("one result per readable pose");
+                let angles = angle_iter.next().flatten();
+                match &pose.fit {
+                    Err(e) => Err(e.to_string()),
+                    Ok(_) => Ok((pose, angles)),
+                }
+            }
+        };
+        if outcome.is_err() {
+            failed += 1;
+        }
+        rows.push((name.clone(), outcome));
+    }
+
+    if a.json {
+        let doc = ReconstructDocument {
+            finger: a.finger.display().to_string(),
+            instrument: instrument.name(),
+            method: s.reconstruct.method,
+            plane_normal: sweep.angles.as_ref().map(|a| a.plane_normal),
+            reference_pose: sweep.angles.as_ref().map(|a| a.reference_pose),
+            poses: rows
+                .iter()
+                .map(|(name, o)| pose_document(name, o))
+                .collect(),
+        };
+        outln!("{}", to_sorted_json_pretty(&doc));
+    } else {
+        let reference = sweep.angles.as_ref().map(|a| a.reference_pose);
+        outln!(
+            "{}",
+            table(s.reconstruct.method, instrument, reference, &rows)
+        );
+    }
+    if failed > 0 {
+        return Err(Failure::Other(anyhow::anyhow!(
+            "{failed} of {} poses failed",
+            rows.len()
+        )));
+    }
+    Ok(())
+}
+
+/// One pose of the `--json` document.
+fn pose_document(
+    file: &str,
+    outcome: &Result<(PoseReconstruction, Option<[f64; 3]>), String>,
+) -> PoseDocument {
+    match outcome {
+        Err(e) => PoseDocument::Failed {
+            file: file.to_string(),
+            error: e.clone(),
+        },
+        Ok((pose, angles)) => {
+            let fit = pose.fit.as_ref().expect("a fitted pose");
+            PoseDocument::Ok {
+                file: file.to_string(),
+                joint_deg: angles.map(PerPhalanx::from_array),
+                axes: Phalanx::ALL
+                    .iter()
+                    .map(|&p| {
+                        let ax = &fit.axes[p.index()];
+                        AxisDocument {
+                            phalanx: p,
+                            start_mm: ax.start_mm,
+                            end_mm: ax.end_mm,
+                            direction: ax.direction,
+                            radius_mm: ax.radius_mm,
+                        }
+                    })
+                    .collect(),
+                diagnostics: fit.diagnostics.clone(),
+                split: pose.split,
+            }
+        }
+    }
+}
+
+/// A pose's name and what became of it.
+type Row = (
+    String,
+    Result<(PoseReconstruction, Option<[f64; 3]>), String>,
+);
+
+/// The poses as a table, with the method, the instrument and the proximal reference pose.
+fn table(
+    method: FitMethod,
+    instrument: Instrument,
+    reference: Option<usize>,
+    rows: &[Row],
+) -> String {
+    let mut t = Table::new();
+    t.load_preset(UTF8_FULL_CONDENSED).set_header(vec![
+        "pose",
+        "proximal °",
+        "medial °",
+        "distal °",
+        "σ mm (p/m/d)",
+        "coplanarity mm",
+        "evaluations",
+        "converged",
+        "condition",
+    ]);
+    for (name, o) in rows {
+        match o {
+            Err(e) => {
+                t.add_row(vec![name.clone(), format!("FAILED: {e}")]);
+            }
+            Ok((pose, angles)) => {
+                let d = &pose.fit.as_ref().expect("a fitted pose").diagnostics;
+                let ang = angles
+                    .map(|v| v.map(|x| format!("{x:.3}")))
+                    .unwrap_or_else(|| ["–".into(), "–".into(), "–".into()]);
+                t.add_row(vec![
+                    name.clone(),
+                    ang[0].clone(),
+                    ang[1].clone(),
+                    ang[2].clone(),
+                    d.robust_sigma_mm
+                        .iter()
+                        .map(|x| format!("{x:.3}"))
+                        .collect::<Vec<_>>()
+                        .join("/"),
+                    format!("{:.2e}", d.coplanarity_mm),
+                    d.evaluations.to_string(),
+                    if d.converged {
+                        "yes".into()
+                    } else {
+                        "NO".into()
+                    },
+                    format!("{:.0}", d.condition_number),
+                ]);
+            }
+        }
+    }
+    let reference = reference
+        .map(|r| format!("proximal angle relative to pose {}", r + 1))
+        .unwrap_or_else(|| "no pose reconstructed".into());
+    format!(
+        "{} method, {} — {reference}\n{t}",
+        match method {
+            FitMethod::Paper => "paper",
+            FitMethod::Chain => "chain",
+        },
+        instrument.name()
+    )
+}
+
+/// Each pose the arguments name: its name and its cloud, or why it could not be read.
+fn inputs(
+    a: &Args,
+    instrument: Instrument,
+) -> Result<Vec<(String, Result<PoseCloud, String>)>, Failure> {
     let split_files = !(a.proximal.is_empty() && a.medial.is_empty() && a.distal.is_empty());
     let usage = |m: String| Failure::Input(anyhow::anyhow!(m));
     if split_files {
@@ -116,9 +293,7 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
     } else if a.files.is_empty() {
         return Err(usage("expected at least one PLY file".into()));
     }
-
-    // Each pose: its name and its cloud, or why it could not be read.
-    let inputs: Vec<(String, Result<PoseCloud, String>)> = if split_files {
+    Ok(if split_files {
         (0..a.proximal.len())
             .map(|k| {
                 let files = [&a.proximal[k], &a.medial[k], &a.distal[k]];
@@ -148,166 +323,5 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
                 (f.display().to_string(), cloud)
             })
             .collect()
-    };
-
-    let pipeline = Pipeline {
-        finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
-        view: match instrument {
-            Instrument::Laser => View::Complete,
-            Instrument::WhiteLight => View::Partial,
-        },
-        paints: &s.instruments.white_light.colours,
-    };
-    // Unreadable files become failed poses; the readable ones go through the pipeline together,
-    // so that the first of them is the proximal reference.
-    let mut readable: Vec<PoseCloud> = Vec::new();
-    let inputs: Vec<(String, Result<(), String>)> = inputs
-        .into_iter()
-        .map(|(name, cloud)| {
-            let status = cloud.map(|c| readable.push(c));
-            (name, status)
-        })
-        .collect();
-    let sweep = pipeline.sweep(&readable);
-    let mut results = sweep.poses.into_iter();
-    let mut angle_iter = sweep
-        .angles
-        .as_ref()
-        .map(|a| a.joint_deg.clone())
-        .unwrap_or_default()
-        .into_iter();
-    let mut failed = 0;
-    let mut rows = Vec::new();
-    for (name, cloud) in &inputs {
-        let outcome: Result<(digitus::reconstruct::PoseReconstruction, Option<[f64; 3]>), String> =
-            match cloud {
-                Err(e) => Err(e.clone()),
-                Ok(_) => {
-                    let pose = results.next().expect("one result per readable pose");
-                    let angles = angle_iter.next().flatten();
-                    match &pose.fit {
-                        Err(e) => Err(e.to_string()),
-                        Ok(_) => Ok((pose, angles)),
-                    }
-                }
-            };
-        if outcome.is_err() {
-            failed += 1;
-        }
-        rows.push((name.clone(), outcome));
-    }
-
-    let by_name = |v: [f64; 3]| {
-        let mut m = serde_json::Map::new();
-        for p in Phalanx::ALL {
-            m.insert(p.name().into(), json!(v[p.index()]));
-        }
-        serde_json::Value::Object(m)
-    };
-    if a.json {
-        let poses: Vec<_> = rows
-            .iter()
-            .map(|(name, o)| match o {
-                Err(e) => json!({ "file": name, "status": "failed", "error": e }),
-                Ok((pose, angles)) => {
-                    let fit = pose.fit.as_ref().expect("a fitted pose");
-                    let axes: Vec<_> = Phalanx::ALL
-                        .iter()
-                        .map(|p| {
-                            let ax = &fit.axes[p.index()];
-                            json!({
-                                "phalanx": p.name(), "start_mm": ax.start_mm, "end_mm": ax.end_mm,
-                                "direction": ax.direction, "radius_mm": ax.radius_mm,
-                            })
-                        })
-                        .collect();
-                    json!({
-                        "file": name, "status": "ok",
-                        "joint_deg": angles.map(by_name),
-                        "axes": axes,
-                        "diagnostics": fit.diagnostics,
-                        "split": pose.split,
-                    })
-                }
-            })
-            .collect();
-        let doc = json!({
-            "finger": a.finger.display().to_string(),
-            "instrument": instrument.name(),
-            "method": s.reconstruct.method,
-            "plane_normal": sweep.angles.as_ref().map(|a| a.plane_normal),
-            "reference_pose": sweep.angles.as_ref().map(|a| a.reference_pose),
-            "poses": poses,
-        });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).expect("JSON of plain values")
-        );
-    } else {
-        let mut t = Table::new();
-        t.load_preset(UTF8_FULL_CONDENSED).set_header(vec![
-            "pose",
-            "proximal °",
-            "medial °",
-            "distal °",
-            "σ mm (p/m/d)",
-            "coplanarity mm",
-            "evaluations",
-            "converged",
-            "condition",
-        ]);
-        for (name, o) in &rows {
-            match o {
-                Err(e) => {
-                    t.add_row(vec![name.clone(), format!("FAILED: {e}")]);
-                }
-                Ok((pose, angles)) => {
-                    let d = &pose.fit.as_ref().expect("a fitted pose").diagnostics;
-                    let ang = angles
-                        .map(|v| v.map(|x| format!("{x:.3}")))
-                        .unwrap_or_else(|| ["–".into(), "–".into(), "–".into()]);
-                    t.add_row(vec![
-                        name.clone(),
-                        ang[0].clone(),
-                        ang[1].clone(),
-                        ang[2].clone(),
-                        d.robust_sigma_mm
-                            .iter()
-                            .map(|x| format!("{x:.3}"))
-                            .collect::<Vec<_>>()
-                            .join("/"),
-                        format!("{:.2e}", d.coplanarity_mm),
-                        d.evaluations.to_string(),
-                        if d.converged {
-                            "yes".into()
-                        } else {
-                            "NO".into()
-                        },
-                        format!("{:.0}", d.condition_number),
-                    ]);
-                }
-            }
-        }
-        let reference = sweep
-            .angles
-            .as_ref()
-            .map(|a| format!("proximal angle relative to pose {}", a.reference_pose + 1))
-            .unwrap_or_else(|| "no pose reconstructed".into());
-        outln!(
-            "{} method, {} — {reference}\n{t}",
-            match s.reconstruct.method {
-                FitMethod::Paper => "paper",
-                FitMethod::Chain => "chain",
-            },
-            instrument.name()
-        );
-    }
-    if failed > 0 {
-        return Err(Failure::Other(anyhow::anyhow!(
-            "{failed} of {} poses failed",
-            rows.len()
-        )));
-    }
-    Ok(())
+    })
 }

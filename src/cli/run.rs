@@ -6,18 +6,12 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
 
-use digitus::score::{PerPhalanx, RunReport, RunScene, SOURCES, SourcePose, score_run_scene};
+use digitus::PerPhalanx;
+use digitus::report::RunScene;
+use digitus::score::{LogisticReport, RunReport};
 
 use super::recording::{Recording, RecordingArgs};
 use super::{Failure, write_atomic};
-
-fn source(p: &digitus::score::PoseReport, i: usize) -> &SourcePose {
-    match i {
-        0 => &p.sources.laser,
-        1 => &p.sources.white_light,
-        _ => &p.sources.inclinometer,
-    }
-}
 
 fn csv_bytes(r: &RunReport) -> anyhow::Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -33,17 +27,16 @@ fn csv_bytes(r: &RunReport) -> anyhow::Result<Vec<u8>> {
     ])?;
     let opt = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
     for p in &r.poses {
-        for (i, name) in SOURCES.iter().enumerate() {
-            let s = source(p, i);
-            for (j, phalanx) in ["proximal", "medial", "distal"].iter().enumerate() {
+        for (source, s) in p.sources.iter() {
+            for phalanx in digitus::Phalanx::ALL {
                 w.write_record([
                     format!("{}", p.motor_deg),
-                    name.to_string(),
+                    source.to_string(),
                     phalanx.to_string(),
-                    format!("{}", s.truth_deg.to_array()[j]),
-                    opt(s.measured_deg.map(|m| m.to_array()[j])),
-                    opt(s.error_deg.map(|m| m.to_array()[j])),
-                    opt(p.std_dev_deg.to_array()[j]),
+                    format!("{}", s.truth_deg[phalanx]),
+                    opt(s.measured_deg.map(|m| m[phalanx])),
+                    opt(s.error_deg.map(|m| m[phalanx])),
+                    opt(p.std_dev_deg[phalanx]),
                     s.failure.clone().unwrap_or_default(),
                 ])?;
             }
@@ -53,8 +46,7 @@ fn csv_bytes(r: &RunReport) -> anyhow::Result<Vec<u8>> {
 }
 
 fn cells(v: &PerPhalanx<Option<f64>>) -> Vec<String> {
-    v.to_array()
-        .iter()
+    v.values()
         .map(|x| x.map(|x| format!("{x:.3}")).unwrap_or_else(|| "–".into()))
         .collect()
 }
@@ -76,8 +68,13 @@ pub(crate) fn run(
         &format!("{} seed {seed}", s.name),
         digitus::report::run_blueprint(),
     )?;
-    let (report, scene) =
-        score_run_scene(&s, seed, None, external.as_ref()).map_err(|e| Failure::Other(e.into()))?;
+    let mut run = digitus::run::Run::new(&s).seed(seed);
+    if let Some(ext) = &external {
+        run = run.reconstructor(ext);
+    }
+    let (report, scene) = run
+        .report_and_scene()
+        .map_err(|e| Failure::Other(e.into()))?;
     // The files and the recording side by side: writing the files leaves a core idle.
     let (written, recorded) = rayon::join(
         || write_outputs(&report, &dir),
@@ -138,19 +135,20 @@ pub(crate) fn write_outputs(report: &RunReport, dir: &Path) -> Result<(), Failur
         "repeatability (truth spread)",
         &sm.repeatability_std_dev_mean_deg,
     );
-    row("RMS error laser", &sm.rms_error_deg.laser);
-    row("RMS error white light", &sm.rms_error_deg.white_light);
-    row("RMS error inclinometer", &sm.rms_error_deg.inclinometer);
-    let r2 = |l: &digitus::score::LogisticReport, i: usize| {
-        let laws = match i {
-            0 => &l.laser,
-            1 => &l.white_light,
-            _ => &l.inclinometer,
-        };
-        PerPhalanx::from_array(laws.to_array().map(|f| f.map(|f| f.r_squared)))
+    for (source, rms) in sm.rms_error_deg.iter() {
+        row(
+            &format!("RMS error {}", source.name().replace('_', " ")),
+            rms,
+        );
+    }
+    let r2 = |l: &LogisticReport, source: digitus::Source| {
+        l.sources[source].map(|f| f.map(|f| f.r_squared))
     };
-    for (i, name) in SOURCES.iter().enumerate() {
-        row(&format!("logistic R² {name}"), &r2(&report.logistic, i));
+    for source in digitus::Source::ALL {
+        row(
+            &format!("logistic R² {source}"),
+            &r2(&report.logistic, source),
+        );
     }
     let mut paper = Table::new();
     paper.load_preset(UTF8_FULL_CONDENSED).set_header(vec![

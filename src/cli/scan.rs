@@ -1,13 +1,11 @@
 use std::path::Path;
 
-use anyhow::Context;
-use serde_json::json;
-
-use digitus::instrument::{
-    Instrument, InstrumentFrame, PlyCloud, acquire_laser, acquire_white_light, write_ply,
+use digitus::exchange::{
+    PlyCloud, PlyEncoding, ScanAxis, ScanTruth, pose_at, to_sorted_json_pretty, write_ply,
 };
+use digitus::instrument::{Instrument, InstrumentFrame, acquire_laser, acquire_white_light};
 use digitus::physics::{Mechanism, TruthPose};
-use digitus::scenario::Phalanx;
+use digitus::{PerPhalanx, Phalanx};
 
 use super::{Failure, write_atomic};
 
@@ -25,20 +23,17 @@ pub(crate) fn run(
         .map_err(|e: digitus::instrument::InstrumentError| Failure::Input(e.into()))?;
     let seed = seed.unwrap_or(s.seed);
     let angles = s.sweep.motor_angles_deg();
-    let k = angles
-        .iter()
-        .position(|a| (a - motor_deg).abs() < 1e-9)
-        .ok_or_else(|| {
-            Failure::Input(anyhow::anyhow!(
-                "--motor-deg {motor_deg}: expected one of the sweep's motor angles in {} ({})",
-                path.display(),
-                angles
-                    .iter()
-                    .map(|a| format!("{a}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ))
-        })?;
+    let k = pose_at(&angles, motor_deg).ok_or_else(|| {
+        Failure::Input(anyhow::anyhow!(
+            "--motor-deg {motor_deg}: expected one of the sweep's motor angles in {} ({})",
+            path.display(),
+            angles
+                .iter()
+                .map(|a| format!("{a}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    })?;
     let m = Mechanism::from_scenario(&s);
     let comment = |frame: &str| {
         vec![
@@ -80,35 +75,37 @@ pub(crate) fn run(
             (cloud, run.rig.frame, run.truth.poses[k].clone())
         }
     };
-    let bytes = write_ply(&cloud, ascii).map_err(|e| Failure::Other(e.into()))?;
+    let encoding = if ascii {
+        PlyEncoding::Ascii
+    } else {
+        PlyEncoding::BinaryLittleEndian
+    };
+    let bytes = write_ply(&cloud, encoding).map_err(|e| Failure::Other(e.into()))?;
     write_atomic(out, &bytes).map_err(Failure::Other)?;
 
-    let mut joints = serde_json::Map::new();
-    let mut axes = serde_json::Map::new();
-    for p in Phalanx::ALL {
+    let phalanges = PerPhalanx::from_fn(|p: Phalanx| {
         let j = p.index();
-        joints.insert(p.name().into(), json!(truth.joints[j].to_degrees()));
         let start = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].hinge) * 1e3;
         let dir = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].axis);
         let end = start + dir * (m.lengths[j] * 1e3);
-        axes.insert(
-            p.name().into(),
-            json!({
-                "axis_start_mm": frame.to_instrument(start).to_array(),
-                "axis_end_mm": frame.to_instrument(end).to_array(),
-                "radius_mm": m.radii[j] * 1e3,
-            }),
-        );
-    }
-    let doc = json!({
-        "scenario": s.name, "seed": seed, "instrument": instrument.name(),
-        "motor_deg": motor_deg, "motor_actual_deg": truth.motor_actual.to_degrees(),
-        "joint_deg": joints, "phalanges": axes, "points": cloud.points.len(),
+        ScanAxis {
+            axis_start_mm: frame.to_instrument(start).to_array(),
+            axis_end_mm: frame.to_instrument(end).to_array(),
+            radius_mm: m.radii[j] * 1e3,
+        }
     });
+    let doc = ScanTruth {
+        scenario: s.name.clone(),
+        seed,
+        instrument: instrument.name(),
+        motor_deg,
+        motor_actual_deg: truth.motor_actual.to_degrees(),
+        joint_deg: PerPhalanx::from_array(truth.joints.map(f64::to_degrees)),
+        phalanges,
+        points: cloud.points.len(),
+    };
     let truth_path = out.with_extension("truth.json");
-    let text = serde_json::to_string_pretty(&doc)
-        .context("truth JSON")
-        .map_err(Failure::Other)?;
+    let text = to_sorted_json_pretty(&doc);
     write_atomic(&truth_path, text.as_bytes()).map_err(Failure::Other)?;
     outln!(
         "wrote {} ({} points) and {}",

@@ -1,10 +1,9 @@
 use std::path::Path;
 
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
-use serde_json::json;
-
+use digitus::PerPhalanx;
+use digitus::exchange::{TruthDocument, TruthPoseDocument, to_sorted_json_pretty};
 use digitus::physics::{RunConditions, simulate_sweep};
-use digitus::scenario::Phalanx;
 
 use super::Failure;
 
@@ -13,34 +12,26 @@ pub(crate) fn run(path: &Path, seed: Option<u64>, as_json: bool) -> Result<(), F
     let seed = seed.unwrap_or(s.seed);
     let run = RunConditions::draw(&s, seed, "truth");
     let sweep = simulate_sweep(&s, &run).map_err(|e| Failure::Other(e.into()))?;
-    let by_name = |v: [f64; 3]| {
-        let mut m = serde_json::Map::new();
-        for p in Phalanx::ALL {
-            m.insert(p.name().into(), json!(v[p.index()].to_degrees()));
-        }
-        serde_json::Value::Object(m)
-    };
     if as_json {
-        let poses: Vec<_> = sweep
-            .poses
-            .iter()
-            .map(|p| {
-                json!({
-                    "motor_deg": p.motor_commanded.to_degrees(),
-                    "motor_actual_deg": p.motor_actual.to_degrees(),
-                    "joint_deg": by_name(p.joints),
-                    "inclination_deg": p.inclinations.map(by_name),
-                    "tension_n": p.tension,
-                    "antagonist_tension_n": p.antagonist_tension,
-                    "settled": p.settled,
+        let deg = |v: [f64; 3]| PerPhalanx::from_array(v.map(f64::to_degrees));
+        let doc = TruthDocument {
+            scenario: s.name.clone(),
+            seed,
+            poses: sweep
+                .poses
+                .iter()
+                .map(|p| TruthPoseDocument {
+                    motor_deg: p.motor_commanded.to_degrees(),
+                    motor_actual_deg: p.motor_actual.to_degrees(),
+                    joint_deg: deg(p.joints),
+                    inclination_deg: p.inclinations.map(deg),
+                    tension_n: p.tension,
+                    antagonist_tension_n: p.antagonist_tension,
+                    settled: p.settled,
                 })
-            })
-            .collect();
-        let doc = json!({ "scenario": s.name, "seed": seed, "poses": poses });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).expect("JSON of plain numbers")
-        );
+                .collect(),
+        };
+        outln!("{}", to_sorted_json_pretty(&doc));
         return Ok(());
     }
     let mut t = Table::new();

@@ -13,8 +13,6 @@ pub enum InstrumentError {
         instrument: &'static str,
         message: String,
     },
-    #[error("{file}: {message}")]
-    Ply { file: String, message: String },
     #[error(transparent)]
     Physics(#[from] crate::physics::PhysicsError),
 }

@@ -11,7 +11,6 @@ mod frame;
 mod inclinometer;
 mod laser;
 mod noise;
-mod ply;
 mod scene;
 mod white_light;
 
@@ -23,7 +22,6 @@ pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
 pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
 pub use laser::{LaserScan, PointTruth, check_laser, scan_laser, scan_laser_points};
-pub use ply::{PlyCloud, read_ply, write_ply};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
 pub use white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
 

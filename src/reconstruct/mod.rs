@@ -10,7 +10,7 @@ mod angles;
 mod cluster;
 mod cylinder;
 mod error;
-mod external;
+mod estimate;
 mod finger;
 mod grid;
 mod loss;
@@ -28,7 +28,7 @@ pub use angles::{SweepAngles, sweep_angles, sweep_angles_of};
 pub use cluster::main_clusters;
 pub use cylinder::{CylinderFit, fit_cylinder, fit_phalanx, residuals};
 pub use error::ReconstructError;
-pub use external::{ExternalPose, ExternalReconstructor, joint_deg_of};
+pub use estimate::{PoseEstimate, estimate_angles};
 pub use minimax::{
     Eq9, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction, width_2d,
 };

@@ -5,7 +5,8 @@ use plotters::prelude::*;
 
 use super::error::ReportError;
 use crate::paper::Logistic;
-use crate::score::{PerPhalanx, RunReport, SourcePose};
+use crate::score::{FingertipPose, LogisticFit, LogisticReport, RunReport};
+use crate::{PerPhalanx, PerSource, Phalanx, Source};
 
 /// One SVG figure and the file name it is meant for.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,12 +17,12 @@ pub struct Figure {
 
 const TRUTH: RGBColor = BLACK;
 const TABLE1: RGBColor = RGBColor(150, 150, 150);
-const SOURCE_COLOURS: [(&str, RGBColor); 3] = [
-    ("laser", RGBColor(200, 40, 40)),
-    ("white light", RGBColor(40, 80, 200)),
-    ("inclinometer", RGBColor(30, 150, 60)),
-];
-const PHALANGES: [&str; 3] = ["proximal", "medial", "distal"];
+/// Each source's legend name and colour.
+const SOURCE_STYLE: PerSource<(&str, RGBColor)> = PerSource {
+    laser: ("laser", RGBColor(200, 40, 40)),
+    white_light: ("white light", RGBColor(40, 80, 200)),
+    inclinometer: ("inclinometer", RGBColor(30, 150, 60)),
+};
 
 enum Series {
     Line {
@@ -146,14 +147,6 @@ fn draw(name: &str, x_desc: &str, y_desc: &str, panels: Vec<Panel>) -> Result<Fi
     })
 }
 
-fn sources(p: &crate::score::PoseReport) -> [&SourcePose; 3] {
-    [
-        &p.sources.laser,
-        &p.sources.white_light,
-        &p.sources.inclinometer,
-    ]
-}
-
 fn dense(f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
     (0..=360)
         .map(|i| 0.5 * i as f64)
@@ -161,76 +154,80 @@ fn dense(f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn laws(
-    l: &crate::score::LogisticReport,
-) -> [(
-    &'static str,
-    RGBColor,
-    &PerPhalanx<Option<crate::score::LogisticFit>>,
-); 4] {
-    [
-        ("truth (nominal finger)", TRUTH, &l.truth),
-        (SOURCE_COLOURS[0].0, SOURCE_COLOURS[0].1, &l.laser),
-        (SOURCE_COLOURS[1].0, SOURCE_COLOURS[1].1, &l.white_light),
-        (SOURCE_COLOURS[2].0, SOURCE_COLOURS[2].1, &l.inclinometer),
-    ]
+/// The nominal finger's laws, then each source's, with their legend names and colours.
+fn laws(l: &LogisticReport) -> Vec<(&'static str, RGBColor, &PerPhalanx<Option<LogisticFit>>)> {
+    let mut v = vec![("truth (nominal finger)", TRUTH, &l.truth)];
+    for (source, laws) in l.sources.iter() {
+        let (name, colour) = SOURCE_STYLE[source];
+        v.push((name, colour, laws));
+    }
+    v
 }
 
-fn law_of(l: &PerPhalanx<Option<crate::score::LogisticFit>>, j: usize) -> Option<Logistic> {
-    l.to_array()[j].map(|f| f.coefficients)
+fn law_of(l: &PerPhalanx<Option<LogisticFit>>, p: Phalanx) -> Option<Logistic> {
+    l[p].map(|f| f.coefficients)
+}
+
+/// The angles `source` measured of phalanx `p`, against motor rotation.
+fn measured(r: &RunReport, source: Source, p: Phalanx) -> Vec<(f64, f64)> {
+    r.poses
+        .iter()
+        .filter_map(|pose| {
+            pose.sources[source]
+                .measured_deg
+                .map(|m| (pose.motor_deg, m[p]))
+        })
+        .collect()
 }
 
 /// Every figure of a run: angles (Fig. 10), standard deviation (Fig. 11), logistic fits
 /// (Figs. 12–14), derivatives (Fig. 15), fingertip trajectory (Fig. 17).
 pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
-    let measured = |i: usize, j: usize| -> Vec<(f64, f64)> {
-        r.poses
-            .iter()
-            .filter_map(|p| {
-                sources(p)[i]
-                    .measured_deg
-                    .map(|m| (p.motor_deg, m.to_array()[j]))
-            })
-            .collect()
-    };
-    let mut out = Vec::new();
+    let mut out = vec![angles(r)?, std_dev(r)?];
+    for p in Phalanx::ALL {
+        out.push(logistic(r, p)?);
+    }
+    out.push(derivatives(r)?);
+    out.push(fingertip(r)?);
+    Ok(out)
+}
 
-    // Fig. 10: the angles each source measured, and the truth of the laser's run.
-    let panels = (0..3)
-        .map(|j| {
+/// Fig. 10: the angles each source measured, and the truth of the laser's run.
+fn angles(r: &RunReport) -> Result<Figure, ReportError> {
+    let panels = Phalanx::ALL
+        .iter()
+        .map(|&p| {
             let mut series = vec![Series::Line {
                 label: "truth (laser run)".into(),
                 colour: TRUTH,
                 points: r
                     .poses
                     .iter()
-                    .map(|p| (p.motor_deg, p.sources.laser.truth_deg.to_array()[j]))
+                    .map(|pose| (pose.motor_deg, pose.sources.laser.truth_deg[p]))
                     .collect(),
             }];
-            for (i, (name, colour)) in SOURCE_COLOURS.iter().enumerate() {
+            for (source, (name, colour)) in SOURCE_STYLE.iter() {
                 series.push(Series::Markers {
                     label: name.to_string(),
                     colour: *colour,
-                    points: measured(i, j),
+                    points: measured(r, source, p),
                 });
             }
             Panel {
-                title: PHALANGES[j].into(),
+                title: p.name().into(),
                 series,
             }
         })
         .collect();
-    out.push(draw(
-        "angles",
-        "motor rotation (°)",
-        "joint angle (°)",
-        panels,
-    )?);
+    draw("angles", "motor rotation (°)", "joint angle (°)", panels)
+}
 
-    // Fig. 11: the sources' spread, and what run-to-run repeatability alone gives.
-    let panels = (0..3)
-        .map(|j| Panel {
-            title: PHALANGES[j].into(),
+/// Fig. 11: the sources' spread, and what run-to-run repeatability alone gives.
+fn std_dev(r: &RunReport) -> Result<Figure, ReportError> {
+    let panels = Phalanx::ALL
+        .iter()
+        .map(|&p| Panel {
+            title: p.name().into(),
             series: vec![
                 Series::Line {
                     label: "std dev of the sources".into(),
@@ -238,7 +235,7 @@ pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
                     points: r
                         .poses
                         .iter()
-                        .filter_map(|p| p.std_dev_deg.to_array()[j].map(|v| (p.motor_deg, v)))
+                        .filter_map(|pose| pose.std_dev_deg[p].map(|v| (pose.motor_deg, v)))
                         .collect(),
                 },
                 Series::Line {
@@ -247,89 +244,94 @@ pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
                     points: r
                         .poses
                         .iter()
-                        .filter_map(|p| p.truth_std_dev_deg.to_array()[j].map(|v| (p.motor_deg, v)))
+                        .filter_map(|pose| pose.truth_std_dev_deg[p].map(|v| (pose.motor_deg, v)))
                         .collect(),
                 },
             ],
         })
         .collect();
-    out.push(draw(
+    draw(
         "std_dev",
         "motor rotation (°)",
         "standard deviation (°)",
         panels,
-    )?);
+    )
+}
 
-    // Figs. 12–14: one figure per phalanx, the sources' points and every fitted law.
-    for j in 0..3 {
-        let mut series = Vec::new();
-        for (i, (name, colour)) in SOURCE_COLOURS.iter().enumerate() {
-            series.push(Series::Markers {
-                label: format!("{name} data"),
-                colour: *colour,
-                points: measured(i, j),
+/// Figs. 12–14, one per phalanx: the sources' points and every fitted law.
+fn logistic(r: &RunReport, p: Phalanx) -> Result<Figure, ReportError> {
+    let mut series = Vec::new();
+    for (source, (name, colour)) in SOURCE_STYLE.iter() {
+        series.push(Series::Markers {
+            label: format!("{name} data"),
+            colour: *colour,
+            points: measured(r, source, p),
+        });
+    }
+    for (name, colour, l) in laws(&r.logistic) {
+        if let Some(law) = law_of(l, p) {
+            series.push(Series::Line {
+                label: format!("{name} fit"),
+                colour,
+                points: dense(|t| law.eval(t)),
             });
         }
-        for (name, colour, l) in laws(&r.logistic) {
-            if let Some(law) = law_of(l, j) {
-                series.push(Series::Line {
-                    label: format!("{name} fit"),
-                    colour,
-                    points: dense(|t| law.eval(t)),
-                });
-            }
-        }
-        let t1 = r.logistic.paper.to_array()[j];
-        series.push(Series::Line {
-            label: "Table 1".into(),
-            colour: TABLE1,
-            points: dense(|t| t1.eval(t)),
-        });
-        out.push(draw(
-            &format!("logistic_{}", PHALANGES[j]),
-            "motor rotation (°)",
-            "joint angle (°)",
-            vec![Panel {
-                title: format!("{} — eq. 10", PHALANGES[j]),
-                series,
-            }],
-        )?);
     }
+    let t1 = r.logistic.paper[p];
+    series.push(Series::Line {
+        label: "Table 1".into(),
+        colour: TABLE1,
+        points: dense(|t| t1.eval(t)),
+    });
+    draw(
+        &format!("logistic_{p}"),
+        "motor rotation (°)",
+        "joint angle (°)",
+        vec![Panel {
+            title: format!("{p} — eq. 10"),
+            series,
+        }],
+    )
+}
 
-    // Fig. 15: derivatives of the laws.
-    let panels = (0..3)
-        .map(|j| {
+/// Fig. 15: the derivatives of the laws.
+fn derivatives(r: &RunReport) -> Result<Figure, ReportError> {
+    let panels = Phalanx::ALL
+        .iter()
+        .map(|&p| {
             let mut series: Vec<Series> = laws(&r.logistic)
                 .into_iter()
                 .filter_map(|(name, colour, l)| {
-                    law_of(l, j).map(|law| Series::Line {
+                    law_of(l, p).map(|law| Series::Line {
                         label: name.to_string(),
                         colour,
                         points: dense(|t| law.derivative(t)),
                     })
                 })
                 .collect();
-            let t1 = r.logistic.paper.to_array()[j];
+            let t1 = r.logistic.paper[p];
             series.push(Series::Line {
                 label: "Table 1".into(),
                 colour: TABLE1,
                 points: dense(|t| t1.derivative(t)),
             });
             Panel {
-                title: PHALANGES[j].into(),
+                title: p.name().into(),
                 series,
             }
         })
         .collect();
-    out.push(draw(
+    draw(
         "derivatives",
         "motor rotation (°)",
         "dθ/dθmotor (°/°)",
         panels,
-    )?);
+    )
+}
 
-    // Fig. 17: the fingertip's trajectory (eqs. 11–12).
-    let tip = |f: &dyn Fn(&crate::score::FingertipPose) -> Option<[f64; 2]>| -> Vec<(f64, f64)> {
+/// Fig. 17: the fingertip's trajectory (eqs. 11–12).
+fn fingertip(r: &RunReport) -> Result<Figure, ReportError> {
+    let tip = |f: &dyn Fn(&FingertipPose) -> Option<[f64; 2]>| -> Vec<(f64, f64)> {
         r.fingertip
             .iter()
             .filter_map(|p| f(p).map(|v| (v[0], v[1])))
@@ -347,14 +349,14 @@ pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
             points: tip(&|p| Some(p.table1_law_mm)),
         },
     ];
-    for (i, (name, colour)) in SOURCE_COLOURS.iter().enumerate() {
+    for (source, (name, colour)) in SOURCE_STYLE.iter() {
         series.push(Series::Markers {
             label: format!("{name} (eq. 11)"),
             colour: *colour,
-            points: tip(&|p| [p.laser_mm, p.white_light_mm, p.inclinometer_mm][i]),
+            points: tip(&|p| p.sources_mm[source]),
         });
     }
-    out.push(draw(
+    draw(
         "fingertip",
         "x (mm)",
         "y (mm)",
@@ -362,8 +364,7 @@ pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
             title: "fingertip trajectory".into(),
             series,
         }],
-    )?);
-    Ok(out)
+    )
 }
 
 /// A parameter sweep's sensitivity curves: per phalanx, each source's RMS error (all poses
@@ -378,21 +379,15 @@ pub fn sensitivity(
     xs.sort_by(f64::total_cmp);
     xs.dedup();
     let one_key = xs.len() == points.len();
-    let panels = (0..3)
-        .map(|j| {
+    let panels = Phalanx::ALL
+        .iter()
+        .map(|&p| {
             let mut series = Vec::new();
-            for (i, (name, colour)) in SOURCE_COLOURS.iter().enumerate() {
+            for (source, (name, colour)) in SOURCE_STYLE.iter() {
                 let at = |f: &dyn Fn(&crate::study::Distribution) -> f64| -> Vec<(f64, f64)> {
                     let mut v: Vec<(f64, f64)> = points
                         .iter()
-                        .filter_map(|(x, st)| {
-                            let e = match i {
-                                0 => &st.error_deg.laser,
-                                1 => &st.error_deg.white_light,
-                                _ => &st.error_deg.inclinometer,
-                            };
-                            e.to_array()[j].map(|d| (*x, f(&d)))
-                        })
+                        .filter_map(|(x, st)| st.error_deg[source][p].map(|d| (*x, f(&d))))
                         .collect();
                     v.sort_by(|a, b| a.0.total_cmp(&b.0));
                     v
@@ -419,7 +414,7 @@ pub fn sensitivity(
                 }
             }
             Panel {
-                title: PHALANGES[j].to_string(),
+                title: p.name().to_string(),
                 series,
             }
         })

@@ -28,27 +28,18 @@ use rapier3d_f64::glamx::{DQuat, DVec3};
 use rerun::RecordingStream;
 
 use super::error::ReportError;
+use super::scene::{RunScene, ScannerScene};
 use crate::physics::TruthSweep;
 use crate::reconstruct::{FittedAxis, PoseCloud};
-use crate::score::{PerPhalanx, RunReport, RunScene, SOURCES, ScannerScene, SourcePose};
+use crate::score::RunReport;
 use crate::study::{StudySummary, TrialRecord};
+use crate::{PerPhalanx, Phalanx, Source};
 
 /// The application id the viewer groups digitus recordings under.
 pub const APPLICATION_ID: &str = "digitus";
 
-/// Phalanx names in class order.
-pub const PHALANGES: [&str; 3] = ["proximal", "medial", "distal"];
-
 fn err(e: impl std::fmt::Display) -> ReportError {
     ReportError::Recording(e.to_string())
-}
-
-fn source_pose(p: &crate::score::PoseReport, i: usize) -> &SourcePose {
-    match i {
-        0 => &p.sources.laser,
-        1 => &p.sources.white_light,
-        _ => &p.sources.inclinometer,
-    }
 }
 
 /// The value of the `motor_deg` timeline for a motor angle.
@@ -112,7 +103,7 @@ fn log_world(rec: &RecordingStream, paints: &[[u8; 3]]) -> Result<(), ReportErro
         .map_err(err)?;
     let classes: Vec<rerun::datatypes::ClassDescriptionMapElem> = (0..paints.len().max(3))
         .map(|k| {
-            let label = match PHALANGES.get(k) {
+            let label = match Phalanx::ALL.get(k) {
                 Some(p) => p.to_string(),
                 None => format!("other paint {}", k - 2),
             };
@@ -280,7 +271,7 @@ fn log_scanner(
                     points.positions = Some(positions(part)?);
                     send_row(
                         rec,
-                        format!("world/scan/{name}/{}", PHALANGES[j]),
+                        format!("world/scan/{name}/{}", Phalanx::ALL[j]),
                         k,
                         m,
                         points,
@@ -311,7 +302,7 @@ fn log_scanner(
                     .iter()
                     .enumerate()
                 {
-                    rec.log(format!("world/fit/{name}/{}", PHALANGES[j]), c)
+                    rec.log(format!("world/fit/{name}/{}", Phalanx::ALL[j]), c)
                         .map_err(err)?;
                 }
                 tip_fit.push(seg[2].1);
@@ -321,7 +312,7 @@ fn log_scanner(
             None => {
                 // No fit at this pose: clear the last pose's cylinders so the view does not
                 // show a stale fit.
-                for p in PHALANGES {
+                for p in Phalanx::ALL {
                     rec.log(format!("world/fit/{name}/{p}"), &rerun::Clear::flat())
                         .map_err(err)?;
                 }
@@ -340,7 +331,7 @@ fn log_truth_cylinders(
         .iter()
         .enumerate()
     {
-        rec.log(format!("world/truth/{name}/{}", PHALANGES[j]), c)
+        rec.log(format!("world/truth/{name}/{}", Phalanx::ALL[j]), c)
             .map_err(err)?;
     }
     Ok(())
@@ -354,11 +345,11 @@ fn log_inclinometer_truth(
 ) -> Result<(), ReportError> {
     let mut tip = Vec::new();
     for (k, &m) in motor_deg.iter().enumerate() {
-        if scene.inclinometer.iter().any(|t| k >= t.poses.len()) {
+        if scene.inclinometer.values().any(|t| k >= t.poses.len()) {
             break;
         }
         set_pose(rec, k, m);
-        let seg = [0, 1, 2].map(|j| truth_segments(&scene.inclinometer[j], k, j, scene));
+        let seg = Phalanx::ALL.map(|p| truth_segments(&scene.inclinometer[p], k, p.index(), scene));
         log_truth_cylinders(rec, "inclinometer", &seg)?;
         tip.push(seg[2].1);
         rec.log("world/truth/inclinometer/fingertip", &strip(&tip))
@@ -372,7 +363,7 @@ fn cell(v: Option<f64>) -> String {
 }
 
 fn row(label: &str, v: &PerPhalanx<Option<f64>>) -> String {
-    let c = v.to_array().map(cell);
+    let c = v.map(cell).into_array();
     format!("| {label} | {} | {} | {} |\n", c[0], c[1], c[2])
 }
 
@@ -435,8 +426,8 @@ pub fn record_run(
         log_scanner(rec, "white_light", &scene.white_light, scene, &motor)?;
         log_inclinometer_truth(rec, scene, &motor)?;
     }
-    for (i, source) in SOURCES.iter().enumerate() {
-        for p in PHALANGES {
+    for source in Source::ALL {
+        for p in Phalanx::ALL {
             for kind in ["angles", "truth", "error"] {
                 rec.log_static(
                     format!("{kind}/{source}/{p}"),
@@ -444,7 +435,7 @@ pub fn record_run(
                 )
                 .map_err(err)?;
             }
-            if i == 0 {
+            if source == Source::ALL[0] {
                 rec.log_static(
                     format!("std_dev/{p}"),
                     &rerun::SeriesLines::new().with_names([format!("std dev {p}")]),
@@ -455,12 +446,11 @@ pub fn record_run(
     }
     for (k, pose) in report.poses.iter().enumerate() {
         set_pose(rec, k, pose.motor_deg);
-        for (i, source) in SOURCES.iter().enumerate() {
-            let s = source_pose(pose, i);
-            for (j, p) in PHALANGES.iter().enumerate() {
-                let mut series = vec![("truth", Some(s.truth_deg.to_array()[j]))];
-                series.push(("angles", s.measured_deg.map(|m| m.to_array()[j])));
-                series.push(("error", s.error_deg.map(|m| m.to_array()[j])));
+        for (source, s) in pose.sources.iter() {
+            for p in Phalanx::ALL {
+                let mut series = vec![("truth", Some(s.truth_deg[p]))];
+                series.push(("angles", s.measured_deg.map(|m| m[p])));
+                series.push(("error", s.error_deg.map(|m| m[p])));
                 for (kind, v) in series {
                     if let Some(v) = v {
                         rec.log(format!("{kind}/{source}/{p}"), &rerun::Scalars::single(v))
@@ -477,8 +467,8 @@ pub fn record_run(
                 .map_err(err)?;
             }
         }
-        for (j, p) in PHALANGES.iter().enumerate() {
-            if let Some(v) = pose.std_dev_deg.to_array()[j] {
+        for (p, v) in pose.std_dev_deg.iter() {
+            if let Some(v) = *v {
                 rec.log(format!("std_dev/{p}"), &rerun::Scalars::single(v))
                     .map_err(err)?;
             }
@@ -504,9 +494,9 @@ pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), Report
             )
             .map_err(err);
     }
-    for (i, source) in SOURCES.iter().enumerate() {
-        for (j, p) in PHALANGES.iter().enumerate() {
-            if let Some(v) = r.sweep_rms_deg(i, j) {
+    for source in Source::ALL {
+        for p in Phalanx::ALL {
+            if let Some(v) = r.sweep_rms_deg(source, p) {
                 rec.log(
                     format!("trial/rms_error/{source}/{p}"),
                     &rerun::Scalars::single(v),
@@ -515,10 +505,10 @@ pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), Report
             }
         }
     }
-    for (j, p) in PHALANGES.iter().enumerate() {
+    for p in Phalanx::ALL {
         for (kind, v) in [
-            ("std_dev_mean", r.std_dev_mean_deg.to_array()[j]),
-            ("std_dev_peak", r.std_dev_peak_deg.to_array()[j]),
+            ("std_dev_mean", r.std_dev_mean_deg[p]),
+            ("std_dev_peak", r.std_dev_peak_deg[p]),
         ] {
             if let Some(v) = v {
                 rec.log(format!("trial/{kind}/{p}"), &rerun::Scalars::single(v))
@@ -540,18 +530,16 @@ pub fn record_study_summary(rec: &RecordingStream, s: &StudySummary) -> Result<(
         s.failed_trials,
         100.0 * s.reproduction_fraction
     );
-    for (i, source) in SOURCES.iter().enumerate() {
-        let st = match i {
-            0 => &s.error_deg.laser,
-            1 => &s.error_deg.white_light,
-            _ => &s.error_deg.inclinometer,
-        };
-        let c = st.to_array().map(|d| {
+    for (source, st) in s.error_deg.iter() {
+        let c = st.as_ref().map(|d| {
             d.as_ref()
                 .map(|d| format!("{:.4} ({:.4}–{:.4})", d.rms, d.rms_ci95[0], d.rms_ci95[1]))
                 .unwrap_or_else(|| "–".into())
         });
-        md.push_str(&format!("| {source} | {} | {} | {} |\n", c[0], c[1], c[2]));
+        md.push_str(&format!(
+            "| {source} | {} | {} | {} |\n",
+            c.proximal, c.medial, c.distal
+        ));
     }
     rec.log_static("summary", &rerun::TextDocument::from_markdown(md))
         .map_err(err)

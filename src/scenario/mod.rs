@@ -20,32 +20,5 @@ pub use model::{
 pub use rewrite::rewrite;
 pub use study::{Gates, MonteCarlo, MonteCarloGates, ParameterSweep, PhalanxBounds, SourceBounds};
 
-/// The three phalanges, in kinematic order from the base.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Phalanx {
-    Proximal,
-    Medial,
-    Distal,
-}
-
-impl Phalanx {
-    pub const ALL: [Phalanx; 3] = [Phalanx::Proximal, Phalanx::Medial, Phalanx::Distal];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Phalanx::Proximal => "proximal",
-            Phalanx::Medial => "medial",
-            Phalanx::Distal => "distal",
-        }
-    }
-
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl std::fmt::Display for Phalanx {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+/// Re-exported here while the stages move to the crate root's name.
+pub use crate::Phalanx;

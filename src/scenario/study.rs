@@ -47,36 +47,11 @@ pub struct ParameterSweep {
     pub values: Vec<f64>,
 }
 
-/// Upper bounds per phalanx, degrees; a phalanx left out is not gated.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PhalanxBounds {
-    pub proximal: Option<f64>,
-    pub medial: Option<f64>,
-    pub distal: Option<f64>,
-}
-
-impl PhalanxBounds {
-    pub fn to_array(self) -> [Option<f64>; 3] {
-        [self.proximal, self.medial, self.distal]
-    }
-}
+/// Bounds per phalanx, degrees; a phalanx left out is not gated.
+pub type PhalanxBounds = crate::PerPhalanx<Option<f64>>;
 
 /// Bounds per source; a source left out is not gated.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct SourceBounds {
-    pub laser: Option<PhalanxBounds>,
-    pub white_light: Option<PhalanxBounds>,
-    pub inclinometer: Option<PhalanxBounds>,
-}
-
-impl SourceBounds {
-    /// In report order: laser, white light, inclinometer.
-    pub fn to_array(self) -> [Option<PhalanxBounds>; 3] {
-        [self.laser, self.white_light, self.inclinometer]
-    }
-}
+pub type SourceBounds = crate::PerSource<Option<PhalanxBounds>>;
 
 /// `[gates]`: what `digitus gate` requires of the scenario's run (with its own seed) and, if
 /// `[gates.montecarlo]` is given, of a Monte-Carlo study.

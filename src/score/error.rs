@@ -5,8 +5,6 @@ pub enum ScoreError {
     TooFewPoints { found: usize, needed: usize },
     #[error("{0}")]
     Input(String),
-    #[error("acquisition failed: {0}")]
-    Acquisition(String),
     #[error("the logistic fit did not converge: {0}")]
     NotConverged(String),
 }

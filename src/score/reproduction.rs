@@ -4,7 +4,8 @@
 
 use serde::Serialize;
 
-use super::run::{LogisticReport, SOURCES, Summary};
+use super::report::{LogisticReport, Summary};
+use crate::Phalanx;
 use crate::paper::{FIG11_STD_DEV_MEAN_BELOW_DEG, FIG11_STD_DEV_PEAK_DEG, TABLE1_R_SQUARED};
 
 /// How far a Fig. 11 peak may sit from the paper's "about" figure, degrees.
@@ -56,43 +57,35 @@ fn check(
 
 /// Compares a run's summary and logistic laws with Fig. 11 and Table 1.
 pub fn reproduction(summary: &Summary, logistic: &LogisticReport) -> Reproduction {
-    const NAMES: [&str; 3] = ["proximal", "medial", "distal"];
     let mut checks = Vec::new();
-    let means = summary.std_dev_mean_deg.to_array();
-    let peaks = summary.std_dev_peak_deg.to_array();
-    for j in 0..3 {
+    for p in Phalanx::ALL {
         checks.push(check(
-            format!("std_dev_mean_deg.{}", NAMES[j]),
-            means[j],
+            format!("std_dev_mean_deg.{p}"),
+            summary.std_dev_mean_deg[p],
             None,
             Some(FIG11_STD_DEV_MEAN_BELOW_DEG),
             format!("< {FIG11_STD_DEV_MEAN_BELOW_DEG}"),
         ));
     }
-    for j in 0..3 {
-        if let Some(p) = FIG11_STD_DEV_PEAK_DEG[j] {
+    for p in Phalanx::ALL {
+        if let Some(peak) = FIG11_STD_DEV_PEAK_DEG[p.index()] {
             checks.push(check(
-                format!("std_dev_peak_deg.{}", NAMES[j]),
-                peaks[j],
-                Some(p - PEAK_TOLERANCE_DEG),
-                Some(p + PEAK_TOLERANCE_DEG),
-                format!("about {p}"),
+                format!("std_dev_peak_deg.{p}"),
+                summary.std_dev_peak_deg[p],
+                Some(peak - PEAK_TOLERANCE_DEG),
+                Some(peak + PEAK_TOLERANCE_DEG),
+                format!("about {peak}"),
             ));
         }
     }
-    let laws = [
-        &logistic.laser,
-        &logistic.white_light,
-        &logistic.inclinometer,
-    ];
-    for (source, laws) in SOURCES.iter().zip(laws) {
-        for (j, fit) in laws.to_array().iter().enumerate() {
+    for (source, laws) in logistic.sources.iter() {
+        for (p, fit) in laws.iter() {
             checks.push(check(
-                format!("logistic.{source}.{}.r_squared", NAMES[j]),
+                format!("logistic.{source}.{p}.r_squared"),
                 fit.map(|f| f.r_squared),
                 Some(MIN_R_SQUARED),
                 None,
-                format!("{} (Table 1)", TABLE1_R_SQUARED[j]),
+                format!("{} (Table 1)", TABLE1_R_SQUARED[p.index()]),
             ));
         }
     }

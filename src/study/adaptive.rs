@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::distribution::{distribution, quantile};
 use super::trial::TrialRecord;
+use crate::{Phalanx, Source};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AdaptiveQuantity {
@@ -48,10 +49,6 @@ pub fn tolerance(u: f64, ndig: u32) -> f64 {
     0.5 * 10f64.powi(l)
 }
 
-fn sweep_rms(r: &TrialRecord, i: usize, j: usize) -> Option<f64> {
-    r.sweep_rms_deg(i, j)
-}
-
 fn mean_and_s(v: &[f64]) -> (f64, f64) {
     let h = v.len() as f64;
     let m = v.iter().sum::<f64>() / h;
@@ -63,13 +60,11 @@ fn mean_and_s(v: &[f64]) -> (f64, f64) {
 pub fn adaptive_check(records: &[TrialRecord], batch: usize, ndig: u32) -> AdaptiveReport {
     let batches = records.len() / batch;
     let mut quantities = Vec::new();
-    const SOURCES: [&str; 3] = ["laser", "white_light", "inclinometer"];
-    const PHALANGES: [&str; 3] = ["proximal", "medial", "distal"];
-    for i in 0..3 {
-        for j in 0..3 {
+    for source in Source::ALL {
+        for phalanx in Phalanx::ALL {
             let all: Vec<f64> = records[..batches * batch]
                 .iter()
-                .filter_map(|r| sweep_rms(r, i, j))
+                .filter_map(|r| r.sweep_rms_deg(source, phalanx))
                 .collect();
             let Some(d) = distribution(&all) else {
                 continue;
@@ -78,7 +73,7 @@ pub fn adaptive_check(records: &[TrialRecord], batch: usize, ndig: u32) -> Adapt
             for b in 0..batches {
                 let v: Vec<f64> = records[b * batch..(b + 1) * batch]
                     .iter()
-                    .filter_map(|r| sweep_rms(r, i, j))
+                    .filter_map(|r| r.sweep_rms_deg(source, phalanx))
                     .collect();
                 let Some(bd) = distribution(&v) else { continue };
                 let mut sorted = v.clone();
@@ -101,7 +96,7 @@ pub fn adaptive_check(records: &[TrialRecord], batch: usize, ndig: u32) -> Adapt
                 .collect();
             let stable = s.iter().all(|s| 2.0 * s <= delta);
             quantities.push(AdaptiveQuantity {
-                name: format!("sweep_rms_error_deg.{}.{}", SOURCES[i], PHALANGES[j]),
+                name: format!("sweep_rms_error_deg.{source}.{phalanx}"),
                 mean: d.mean,
                 u: d.std_dev,
                 low: d.p2_5,

@@ -15,8 +15,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::trial::TrialRecord;
-use crate::scenario::{Phalanx, Scenario};
-use crate::score::PerPhalanx;
+use crate::scenario::Scenario;
+use crate::{PerPhalanx, Phalanx};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CramerRaoPhalanx {
@@ -44,7 +44,8 @@ pub fn cramer_rao(s: &Scenario, records: &[&TrialRecord]) -> CramerRao {
         b * b
     };
     let n = s.sweep.motor_angles_deg().len();
-    let laser = PerPhalanx::from_array([0, 1, 2].map(|j| {
+    let laser = PerPhalanx::from_fn(|joint| {
+        let j = joint.index();
         // Joint j is read from axes (a, b) at poses (pose, reference or pose).
         let mut var_sum = 0.0;
         let mut count = 0usize;
@@ -55,8 +56,8 @@ pub fn cramer_rao(s: &Scenario, records: &[&TrialRecord]) -> CramerRao {
                     continue;
                 };
                 let pts = pts.to_array();
-                let v = match j {
-                    0 => {
+                let v = match joint {
+                    Phalanx::Proximal => {
                         let Some(rf) = reference.filter(|&rf| rf != k) else {
                             continue;
                         };
@@ -81,9 +82,9 @@ pub fn cramer_rao(s: &Scenario, records: &[&TrialRecord]) -> CramerRao {
             let e: Vec<f64> = records
                 .iter()
                 .filter_map(|r| r.error_deg.laser.get(k).copied().flatten())
-                .map(|e| e.to_array()[j])
+                .map(|e| e[joint])
                 .collect();
-            if e.len() < 2 || (j == 0 && e.iter().all(|x| *x == 0.0)) {
+            if e.len() < 2 || (joint == Phalanx::Proximal && e.iter().all(|x| *x == 0.0)) {
                 continue; // the reference pose's proximal angle is zero by definition
             }
             let m = e.iter().sum::<f64>() / e.len() as f64;
@@ -95,7 +96,7 @@ pub fn cramer_rao(s: &Scenario, records: &[&TrialRecord]) -> CramerRao {
             bound_deg,
             measured_std_dev_deg,
         })
-    }));
+    });
     CramerRao {
         bound: "√24·σ/(L·√N) per axis (full circumference), variances of the two axes added".into(),
         range_noise_mm: sigma,

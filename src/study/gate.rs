@@ -4,7 +4,8 @@ use serde::Serialize;
 
 use super::summary::StudySummary;
 use crate::scenario::{Gates, PhalanxBounds, SourceBounds};
-use crate::score::{PerPhalanx, RunReport, SOURCES, Sources};
+use crate::score::RunReport;
+use crate::{PerPhalanx, Phalanx, Source};
 
 /// One gate: a value against its bound.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -19,8 +20,6 @@ pub struct GateResult {
     pub pass: bool,
 }
 
-const PHALANGES: [&str; 3] = ["proximal", "medial", "distal"];
-
 fn upper(name: String, value: Option<f64>, bound: f64) -> GateResult {
     GateResult {
         pass: value.is_some_and(|v| v <= bound),
@@ -31,29 +30,17 @@ fn upper(name: String, value: Option<f64>, bound: f64) -> GateResult {
     }
 }
 
-fn pick<T>(s: &Sources<T>, i: usize) -> &T {
-    match i {
-        0 => &s.laser,
-        1 => &s.white_light,
-        _ => &s.inclinometer,
-    }
-}
-
 fn per_source(
     out: &mut Vec<GateResult>,
     prefix: &str,
     bounds: &SourceBounds,
-    value: impl Fn(usize, usize) -> Option<f64>,
+    value: impl Fn(Source, Phalanx) -> Option<f64>,
 ) {
-    for (i, b) in bounds.to_array().iter().enumerate() {
+    for (s, b) in bounds.iter() {
         let Some(b) = b else { continue };
-        for (j, bound) in b.to_array().iter().enumerate() {
+        for (p, bound) in b.iter() {
             if let Some(bound) = bound {
-                out.push(upper(
-                    format!("{prefix}.{}.{}", SOURCES[i], PHALANGES[j]),
-                    value(i, j),
-                    *bound,
-                ));
+                out.push(upper(format!("{prefix}.{s}.{p}"), value(s, p), *bound));
             }
         }
     }
@@ -65,13 +52,9 @@ fn per_phalanx(
     bounds: &PhalanxBounds,
     value: &PerPhalanx<Option<f64>>,
 ) {
-    for (j, bound) in bounds.to_array().iter().enumerate() {
+    for (p, bound) in bounds.iter() {
         if let Some(bound) = bound {
-            out.push(upper(
-                format!("{prefix}.{}", PHALANGES[j]),
-                value.to_array()[j],
-                *bound,
-            ));
+            out.push(upper(format!("{prefix}.{p}"), value[p], *bound));
         }
     }
 }
@@ -97,24 +80,19 @@ pub fn evaluate_gates(
     let mut out = Vec::new();
     if let Some(r) = run {
         if let Some(b) = &g.rms_error_deg {
-            per_source(&mut out, "rms_error_deg", b, |i, j| {
-                pick(&r.summary.rms_error_deg, i).to_array()[j]
+            per_source(&mut out, "rms_error_deg", b, |s, p| {
+                r.summary.rms_error_deg[s][p]
             });
         }
         if let Some(b) = &g.std_dev_mean_deg {
             per_phalanx(&mut out, "std_dev_mean_deg", b, &r.summary.std_dev_mean_deg);
         }
         if let Some(min) = g.min_r_squared {
-            let laws = [
-                &r.logistic.laser,
-                &r.logistic.white_light,
-                &r.logistic.inclinometer,
-            ];
-            for (i, l) in laws.iter().enumerate() {
-                for (j, f) in l.to_array().iter().enumerate() {
+            for (s, l) in r.logistic.sources.iter() {
+                for (p, f) in l.iter() {
                     let value = f.map(|f| f.r_squared);
                     out.push(GateResult {
-                        name: format!("r_squared.{}.{}", SOURCES[i], PHALANGES[j]),
+                        name: format!("r_squared.{s}.{p}"),
                         pass: value.is_some_and(|v| v >= min),
                         value,
                         bound: min,
@@ -127,8 +105,8 @@ pub fn evaluate_gates(
     if let (Some(m), Some(st)) = (&g.montecarlo, study)
         && let Some(b) = &m.rms_error_upper95_deg
     {
-        per_source(&mut out, "montecarlo.rms_error_upper95_deg", b, |i, j| {
-            pick(&st.error_deg, i).to_array()[j].map(|d| d.rms_ci95[1])
+        per_source(&mut out, "montecarlo.rms_error_upper95_deg", b, |s, p| {
+            st.error_deg[s][p].map(|d| d.rms_ci95[1])
         });
     }
     out

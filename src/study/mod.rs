@@ -1,15 +1,18 @@
-//! Monte-Carlo studies (issue 6): independent trials of the whole run — new physical runs, new
-//! noise — each seeded from the scenario seed and its index alone, summarised per source,
-//! phalanx and pose, with JCGM 101 §7.9's adaptive stopping rule and parameter sweeps.
+//! Monte-Carlo studies: independent trials of the whole run — new physical runs, new noise —
+//! each seeded from the scenario seed and its index alone, summarised per source, phalanx and
+//! pose, with JCGM 101 §7.9's adaptive stopping rule, shards, resumption and parameter sweeps.
 //!
-//! Input: a scenario (and the nominal truth, once per study). Output: one [`TrialRecord`] per
-//! trial, handed to the caller as soon as it is done, and a [`StudySummary`] of any set of
-//! records. Files, resumption and sharding belong to the CLI; this stage never prints.
+//! Input: trial records (made by the run layer, [`crate::run::Run::trial`]). Output: the
+//! records in trial order, handed to a [`TrialSink`] as each finishes, and a [`StudySummary`]
+//! of any set of records. The driver ([`drive_study`]) decides which trials run; a study folder
+//! on disk is `folder.rs`'s. This stage never prints.
 
 mod adaptive;
 mod crlb;
 mod distribution;
+mod driver;
 mod error;
+mod folder;
 mod gate;
 mod grid;
 mod summary;
@@ -18,8 +21,13 @@ mod trial;
 pub use adaptive::{AdaptiveQuantity, AdaptiveReport, adaptive_check};
 pub use crlb::{CramerRao, CramerRaoPhalanx, cramer_rao};
 pub use distribution::{Distribution, distribution, quantile};
+pub use driver::{MemorySink, Shard, StudyMode, StudyOutcome, StudyPlan, TrialSink, drive_study};
 pub use error::StudyError;
+pub use folder::{
+    JsonlSink, StudyHeader, header_path, merge_records, read_header, read_records, records_jsonl,
+    trials_path,
+};
 pub use gate::{GateResult, evaluate_gates, gates_need};
 pub use grid::{GridPoint, grid_points};
 pub use summary::{PoseStats, StudySummary, summarize};
-pub use trial::{TrialRecord, run_trial, trial_seed};
+pub use trial::{TrialRecord, trial_seed};

@@ -8,7 +8,7 @@ use super::crlb::{CramerRao, cramer_rao};
 use super::distribution::{Distribution, distribution};
 use super::trial::TrialRecord;
 use crate::scenario::Scenario;
-use crate::score::{PerPhalanx, Sources};
+use crate::{PerPhalanx, PerSource, Phalanx, Source};
 
 type Stats = PerPhalanx<Option<Distribution>>;
 
@@ -16,7 +16,7 @@ type Stats = PerPhalanx<Option<Distribution>>;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PoseStats {
     pub motor_deg: f64,
-    pub error_deg: Sources<Stats>,
+    pub error_deg: PerSource<Stats>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,17 +30,17 @@ pub struct StudySummary {
     /// Trials whose acquisition failed as a whole.
     pub failed_trials: usize,
     /// Failed poses per source, over all trials.
-    pub failed_poses: Sources<usize>,
+    pub failed_poses: PerSource<usize>,
     /// Error (measured − truth) per pose, source and phalanx.
     pub poses: Vec<PoseStats>,
     /// Error pooled over every pose and trial; its `rms_ci95` is the gate's RMS bound.
-    pub error_deg: Sources<Stats>,
+    pub error_deg: PerSource<Stats>,
     /// Each trial's RMS error over its sweep: how much one run's figure varies.
-    pub sweep_rms_error_deg: Sources<Stats>,
+    pub sweep_rms_error_deg: PerSource<Stats>,
     /// Fig. 11's mean and peak over the sweep, per trial.
     pub std_dev_mean_deg: Stats,
     pub std_dev_peak_deg: Stats,
-    pub r_squared: Sources<Stats>,
+    pub r_squared: PerSource<Stats>,
     /// Share of trials meeting every reproduction check (Fig. 11, Table 1).
     pub reproduction_fraction: f64,
     pub cramer_rao: CramerRao,
@@ -58,22 +58,6 @@ fn rms(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     (!v.is_empty()).then(|| (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt())
 }
 
-fn by_source<T>(f: impl Fn(usize) -> T) -> Sources<T> {
-    Sources {
-        laser: f(0),
-        white_light: f(1),
-        inclinometer: f(2),
-    }
-}
-
-fn pick<T>(s: &Sources<T>, i: usize) -> &T {
-    match i {
-        0 => &s.laser,
-        1 => &s.white_light,
-        _ => &s.inclinometer,
-    }
-}
-
 /// Summarises `records` (any order: they are sorted by trial index first).
 pub fn summarize(s: &Scenario, records: &[TrialRecord]) -> StudySummary {
     let mut recs: Vec<&TrialRecord> = records.iter().collect();
@@ -85,37 +69,29 @@ pub fn summarize(s: &Scenario, records: &[TrialRecord]) -> StudySummary {
         .collect();
     let motor = s.sweep.motor_angles_deg();
     let n = motor.len();
-    let err = |r: &TrialRecord, i: usize, k: usize, j: usize| {
-        pick(&r.error_deg, i)
-            .get(k)
-            .copied()
-            .flatten()
-            .map(|e| e.to_array()[j])
+    let err = |r: &TrialRecord, s: Source, k: usize, p: Phalanx| {
+        r.error_deg[s].get(k).copied().flatten().map(|e| e[p])
     };
     let poses = (0..n)
         .map(|k| PoseStats {
             motor_deg: motor[k],
-            error_deg: by_source(|i| {
-                PerPhalanx::from_array([0, 1, 2].map(|j| of(ok.iter().map(|r| err(r, i, k, j)))))
+            error_deg: PerSource::from_fn(|s| {
+                PerPhalanx::from_fn(|p| of(ok.iter().map(|r| err(r, s, k, p))))
             }),
         })
         .collect();
-    let pooled = by_source(|i| {
-        PerPhalanx::from_array(
-            [0, 1, 2].map(|j| of(ok.iter().flat_map(|r| (0..n).map(move |k| err(r, i, k, j))))),
-        )
+    let pooled = PerSource::from_fn(|s| {
+        PerPhalanx::from_fn(|p| of(ok.iter().flat_map(|r| (0..n).map(move |k| err(r, s, k, p)))))
     });
-    let sweep_rms = by_source(|i| {
-        PerPhalanx::from_array(
-            [0, 1, 2].map(|j| of(ok.iter().map(|r| rms((0..n).map(|k| err(r, i, k, j)))))),
-        )
+    let sweep_rms = PerSource::from_fn(|s| {
+        PerPhalanx::from_fn(|p| of(ok.iter().map(|r| rms((0..n).map(|k| err(r, s, k, p))))))
     });
     let per_phalanx = |f: &dyn Fn(&TrialRecord) -> PerPhalanx<Option<f64>>| {
-        PerPhalanx::from_array([0, 1, 2].map(|j| of(ok.iter().map(|r| f(r).to_array()[j]))))
+        PerPhalanx::from_fn(|p| of(ok.iter().map(|r| f(r)[p])))
     };
-    let failed_poses = by_source(|i| {
+    let failed_poses = PerSource::from_fn(|s| {
         ok.iter()
-            .map(|r| pick(&r.error_deg, i).iter().filter(|e| e.is_none()).count())
+            .map(|r| r.error_deg[s].iter().filter(|e| e.is_none()).count())
             .sum()
     });
     StudySummary {
@@ -131,7 +107,7 @@ pub fn summarize(s: &Scenario, records: &[TrialRecord]) -> StudySummary {
         sweep_rms_error_deg: sweep_rms,
         std_dev_mean_deg: per_phalanx(&|r| r.std_dev_mean_deg),
         std_dev_peak_deg: per_phalanx(&|r| r.std_dev_peak_deg),
-        r_squared: by_source(|i| per_phalanx(&|r| *pick(&r.r_squared, i))),
+        r_squared: PerSource::from_fn(|s| per_phalanx(&|r| r.r_squared[s])),
         reproduction_fraction: if recs.is_empty() {
             0.0
         } else {

@@ -2,8 +2,9 @@
 //! true finger of each source's run, the clouds as delivered and the fitted cylinders.
 //!
 //! Scoring itself never reads this: it is the evidence behind the numbers, for a person to
-//! look at (`report::record_run`). Monte-Carlo trials do not keep it.
+//! look at (`record_run`). Monte-Carlo trials do not keep it.
 
+use crate::PerPhalanx;
 use crate::instrument::InstrumentFrame;
 use crate::physics::TruthSweep;
 use crate::reconstruct::{FittedAxis, NominalFinger, PoseCloud};
@@ -29,7 +30,7 @@ pub struct RunScene {
     pub white_light: ScannerScene,
     /// The inclinometer's three runs: the sweep with the sensor on the proximal, medial and
     /// distal phalanx.
-    pub inclinometer: [TruthSweep; 3],
+    pub inclinometer: PerPhalanx<TruthSweep>,
     /// The nominal radii and lengths (what the reconstruction was given).
     pub finger: NominalFinger,
     /// The white-light paints: proximal, medial, distal, then the others (base, table).

@@ -1,6 +1,7 @@
 //! Point clouds as PLY (the `ply-rs-bw` crate): `x y z` as doubles in mm, with an integer
 //! `label` (0 proximal, 1 medial, 2 distal) for laser clouds or `red green blue` (uchar) for
-//! white-light clouds. Binary little-endian by default, ASCII on request.
+//! white-light clouds. Binary little-endian or ASCII. A pose's cloud ([`PoseCloud`]) becomes a
+//! PLY cloud and back here, and nowhere else.
 
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{
@@ -9,7 +10,8 @@ use ply_rs_bw::ply::{
 };
 use ply_rs_bw::writer::Writer;
 
-use super::error::InstrumentError;
+use super::error::ExchangeError;
+use crate::reconstruct::PoseCloud;
 
 /// A cloud as stored in a file.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -20,17 +22,73 @@ pub struct PlyCloud {
     pub comments: Vec<String>,
 }
 
+/// How a PLY file stores its vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlyEncoding {
+    BinaryLittleEndian,
+    Ascii,
+}
+
+impl PlyCloud {
+    /// A pose's cloud as stored: a laser pose's three clouds one after the other, each point
+    /// labelled with its phalanx; a white-light cloud with its colours.
+    pub fn of_pose(cloud: &PoseCloud, comments: Vec<String>) -> PlyCloud {
+        match cloud {
+            PoseCloud::Labelled(c) => PlyCloud {
+                points: c.iter().flatten().copied().collect(),
+                labels: Some(
+                    c.iter()
+                        .enumerate()
+                        .flat_map(|(j, v)| std::iter::repeat_n(j as i32, v.len()))
+                        .collect(),
+                ),
+                colours: None,
+                comments,
+            },
+            PoseCloud::Coloured { points, colours } => PlyCloud {
+                points: points.clone(),
+                labels: None,
+                colours: Some(colours.clone()),
+                comments,
+            },
+        }
+    }
+}
+
+impl PlyCloud {
+    /// A laser pose: the points labelled 0, 1, 2 (proximal, medial, distal) as the three
+    /// phalanx clouds; points with other labels are not the finger and are left out. None if
+    /// the file has no labels.
+    pub fn into_labelled(self) -> Option<PoseCloud> {
+        let labels = self.labels?;
+        let mut clouds: [Vec<[f64; 3]>; 3] = Default::default();
+        for (p, l) in self.points.into_iter().zip(labels) {
+            if (0..3).contains(&l) {
+                clouds[l as usize].push(p);
+            }
+        }
+        Some(PoseCloud::Labelled(clouds))
+    }
+
+    /// A white-light pose: the points with their colours. None if the file has no colours.
+    pub fn into_coloured(self) -> Option<PoseCloud> {
+        Some(PoseCloud::Coloured {
+            colours: self.colours?,
+            points: self.points,
+        })
+    }
+}
+
 /// Serialises a cloud.
-pub fn write_ply(cloud: &PlyCloud, ascii: bool) -> Result<Vec<u8>, InstrumentError> {
-    let err = |m: String| InstrumentError::Ply {
+pub fn write_ply(cloud: &PlyCloud, encoding: PlyEncoding) -> Result<Vec<u8>, ExchangeError> {
+    let err = |m: String| ExchangeError::Ply {
         file: "<output>".into(),
         message: m,
     };
     let mut ply = Ply::<DefaultElement>::new();
-    ply.header.encoding = if ascii {
-        Encoding::Ascii
-    } else {
-        Encoding::BinaryLittleEndian
+    ply.header.encoding = match encoding {
+        PlyEncoding::Ascii => Encoding::Ascii,
+        PlyEncoding::BinaryLittleEndian => Encoding::BinaryLittleEndian,
     };
     ply.header.comments = cloud.comments.clone();
     let mut vertex = ElementDef::new("vertex".to_string());
@@ -103,8 +161,8 @@ fn number(p: &Property) -> Option<f64> {
 }
 
 /// Reads a cloud: any scalar types, `x y z` required, `label` and `red green blue` optional.
-pub fn read_ply(bytes: &[u8], file: &str) -> Result<PlyCloud, InstrumentError> {
-    let err = |m: String| InstrumentError::Ply {
+pub fn read_ply(bytes: &[u8], file: &str) -> Result<PlyCloud, ExchangeError> {
+    let err = |m: String| ExchangeError::Ply {
         file: file.to_string(),
         message: m,
     };
@@ -174,13 +232,13 @@ mod tests {
 
     #[test]
     fn round_trips_binary_and_ascii() {
-        for ascii in [false, true] {
+        for encoding in [PlyEncoding::BinaryLittleEndian, PlyEncoding::Ascii] {
             let mut c = sample();
-            let bytes = write_ply(&c, ascii).unwrap();
+            let bytes = write_ply(&c, encoding).unwrap();
             assert_eq!(read_ply(&bytes, "t.ply").unwrap(), c);
             c.labels = None;
             c.colours = Some(vec![[255, 0, 3], [9, 128, 77]]);
-            let bytes = write_ply(&c, ascii).unwrap();
+            let bytes = write_ply(&c, encoding).unwrap();
             assert_eq!(read_ply(&bytes, "t.ply").unwrap(), c);
         }
     }

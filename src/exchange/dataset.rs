@@ -1,0 +1,327 @@
+//! A dataset folder (`digitus dataset`): `manifest.json`, the clouds (`laser/pose_KK.ply`,
+//! `white_light/pose_KK.ply`, see [`super::PlyCloud`]), `inclinometer.csv`, and apart from
+//! them `truth/truth.json`, so the folder can be handed out without its truth; and the
+//! estimates file a user scores against it (`digitus score DIR --estimates EST.json`).
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::error::ExchangeError;
+use super::pose_at;
+use super::reconstruct::{axes_of, joint_deg_of};
+use crate::reconstruct::PoseEstimate;
+use crate::scenario::Scenario;
+use crate::{PerPhalanx, Phalanx, Source};
+
+/// `manifest.json`: what the folder holds, and the nominal finger a reconstruction may use.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Manifest {
+    /// The scenario's name.
+    pub dataset: String,
+    pub finger: ManifestFinger,
+    pub paints: Paints,
+    pub motor_deg: Vec<f64>,
+    pub files: Vec<ManifestFile>,
+    pub inclinometer: ManifestTable,
+    /// How to score estimates of the folder's poses.
+    pub estimates: &'static str,
+}
+
+/// The nominal finger: what the built-in reconstruction is told.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ManifestFinger {
+    pub radius_mm: [f64; 3],
+    pub length_mm: [f64; 3],
+    pub phalanges: [Phalanx; 3],
+}
+
+/// The white-light paints, RGB.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Paints {
+    #[serde(flatten)]
+    pub phalanges: PerPhalanx<[u8; 3]>,
+    pub base: [u8; 3],
+    pub table: [u8; 3],
+}
+
+impl Paints {
+    /// From the scenario's five paints: proximal, medial, distal, base, table.
+    pub fn of(colours: &[[u8; 3]; 5]) -> Paints {
+        Paints {
+            phalanges: PerPhalanx::from_fn(|p| colours[p.index()]),
+            base: colours[3],
+            table: colours[4],
+        }
+    }
+}
+
+/// One cloud of the folder.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ManifestFile {
+    pub source: Source,
+    pub pose: usize,
+    pub motor_deg: f64,
+    /// Relative to the folder.
+    pub path: String,
+}
+
+/// A table of the folder.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ManifestTable {
+    pub path: &'static str,
+    pub columns: [&'static str; 3],
+}
+
+/// The manifest's `estimates` line.
+pub const ESTIMATES_HELP: &str = "score with `digitus score DIR --estimates EST.json`: {\"poses\":[{\"source\":\"laser\"|\"white_light\",\"motor_deg\":…,\"joint_deg\":{\"proximal\":…,\"medial\":…,\"distal\":…}}, …]}";
+
+/// `truth/truth.json`. Joint angles in degrees per pose: proximal, medial, distal; the proximal
+/// one absolute (scoring makes it relative to each source's reference pose).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DatasetTruth {
+    pub scenario: Scenario,
+    pub seed: u64,
+    pub motor_deg: Vec<f64>,
+    pub laser_joint_deg: Vec<[f64; 3]>,
+    pub white_light_joint_deg: Vec<[f64; 3]>,
+    /// Each inclinometer mounting's own sweep (proximal, medial, distal mounting).
+    pub inclinometer_joint_deg: [Vec<[f64; 3]>; 3],
+    /// The nominal finger (no run-to-run variation), proximal relative to the first pose.
+    pub nominal_joint_deg: Vec<[f64; 3]>,
+}
+
+impl DatasetTruth {
+    /// Reads `truth/truth.json`; `file` names it in errors.
+    pub fn read(bytes: &[u8], file: &str) -> Result<DatasetTruth, ExchangeError> {
+        serde_json::from_slice(bytes).map_err(|e| ExchangeError::Document {
+            file: file.to_string(),
+            message: format!("expected a digitus dataset truth: {e}"),
+        })
+    }
+}
+
+/// The scanners' estimates of a sweep's poses, read from an estimates file: per pose the
+/// estimate or why there is none (missing, malformed, duplicated), and the entries that belong
+/// to no pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimates {
+    pub laser: Vec<Result<PoseEstimate, String>>,
+    pub white_light: Vec<Result<PoseEstimate, String>>,
+    /// Entries that belong to no pose, each with the file, the entry's index and what was
+    /// expected.
+    pub problems: Vec<String>,
+}
+
+/// Reads an estimates file, `{"poses":[{"source":…, "motor_deg":…, "joint_deg":{…},
+/// "axes":[…]}, …]}`, for the sweep's motor angles `motor`. A malformed entry fails its pose
+/// only; a file that is not such a document is an error.
+pub fn read_estimates(bytes: &[u8], file: &str, motor: &[f64]) -> Result<Estimates, ExchangeError> {
+    let doc = |message: String| ExchangeError::Document {
+        file: file.to_string(),
+        message,
+    };
+    let v: Value = serde_json::from_slice(bytes).map_err(|e| doc(format!("expected JSON: {e}")))?;
+    let entries = v
+        .get("poses")
+        .and_then(Value::as_array)
+        .ok_or_else(|| doc("expected {\"poses\": [ … ]} at the top".into()))?;
+    let mut problems = Vec::new();
+    let laser = estimates_of(file, entries, Source::Laser, motor, &mut problems);
+    let white_light = estimates_of(file, entries, Source::WhiteLight, motor, &mut problems);
+    Ok(Estimates {
+        laser,
+        white_light,
+        problems,
+    })
+}
+
+fn found(v: Option<&Value>) -> String {
+    v.map_or("nothing".to_string(), |v| v.to_string())
+}
+
+/// The estimates of one source, per pose of the sweep. Entries of no scanner are reported
+/// with the first source's pass, so that every problem is listed once, in entry order.
+fn estimates_of(
+    file: &str,
+    entries: &[Value],
+    source: Source,
+    motor: &[f64],
+    problems: &mut Vec<String>,
+) -> Vec<Result<PoseEstimate, String>> {
+    let mut out: Vec<Option<Result<PoseEstimate, String>>> = vec![None; motor.len()];
+    let mut first: Vec<Option<usize>> = vec![None; motor.len()];
+    for (i, e) in entries.iter().enumerate() {
+        let at = format!("{file}: poses[{i}]");
+        let src = e.get("source").and_then(Value::as_str);
+        if !Source::SCANNERS.iter().any(|s| Some(s.name()) == src) {
+            if source == Source::SCANNERS[0] {
+                problems.push(format!(
+                    "{at}: expected \"source\": \"laser\" or \"white_light\", found {}",
+                    found(e.get("source"))
+                ));
+            }
+            continue;
+        }
+        if src != Some(source.name()) {
+            continue;
+        }
+        let Some(m) = e.get("motor_deg").and_then(Value::as_f64) else {
+            problems.push(format!(
+                "{at}: expected a number \"motor_deg\", found {}",
+                found(e.get("motor_deg"))
+            ));
+            continue;
+        };
+        let Some(k) = pose_at(motor, m) else {
+            problems.push(format!(
+                "{at}: motor_deg {m} is not a pose of the sweep ({motor:?})"
+            ));
+            continue;
+        };
+        let parsed = e
+            .get("joint_deg")
+            .ok_or_else(|| format!("{at}: joint_deg: missing"))
+            .and_then(|j| joint_deg_of(j, &format!("{at}: joint_deg")))
+            .and_then(|joint_deg| {
+                let axes = match e.get("axes") {
+                    None | Some(Value::Null) => None,
+                    Some(a) => Some(axes_of(a, &format!("{at}: axes"))?),
+                };
+                Ok(PoseEstimate { joint_deg, axes })
+            });
+        out[k] = Some(match first[k] {
+            Some(f) => Err(format!(
+                "{file}: two estimates for {source} at {m}°: poses[{f}] and poses[{i}]"
+            )),
+            None => parsed,
+        });
+        first[k].get_or_insert(i);
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(k, r)| {
+            r.unwrap_or_else(|| Err(format!("{file}: no estimate for {source} at {}°", motor[k])))
+        })
+        .collect()
+}
+
+/// The columns of `inclinometer.csv`: one row per mounting and pose, the inclination empty
+/// where the sensor read none.
+pub const INCLINOMETER_COLUMNS: [&str; 3] = ["motor_deg", "mounting", "inclination_deg"];
+
+/// `inclinometer.csv` of the readings per mounting (the phalanx the sensor rode) and pose.
+pub fn write_inclinometer_csv(
+    motor: &[f64],
+    readings_deg: PerPhalanx<&[Option<f64>]>,
+) -> Result<Vec<u8>, ExchangeError> {
+    let err = |e: String| ExchangeError::Document {
+        file: "inclinometer.csv".into(),
+        message: e,
+    };
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(INCLINOMETER_COLUMNS)
+        .map_err(|e| err(e.to_string()))?;
+    for (mounting, readings) in readings_deg.iter() {
+        for (k, r) in readings.iter().enumerate() {
+            csv.write_record([
+                format!("{}", motor[k]),
+                mounting.name().to_string(),
+                r.map(|v| format!("{v}")).unwrap_or_default(),
+            ])
+            .map_err(|e| err(e.to_string()))?;
+        }
+    }
+    csv.into_inner().map_err(|e| err(e.to_string()))
+}
+
+/// Reads `inclinometer.csv` for the sweep's motor angles: per mounting and pose, the reading
+/// (None where the file has none). `file` names it in errors.
+pub fn read_inclinometer_csv(
+    bytes: &[u8],
+    file: &str,
+    motor: &[f64],
+) -> Result<PerPhalanx<Vec<Option<f64>>>, ExchangeError> {
+    let mut r = csv::Reader::from_reader(bytes);
+    let mut out = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
+    for (i, rec) in r.records().enumerate() {
+        let row = i + 2;
+        let rec = rec.map_err(|e| ExchangeError::Document {
+            file: file.to_string(),
+            message: format!("row {row}: {e}"),
+        })?;
+        let bad = |what: &str| ExchangeError::Document {
+            file: file.to_string(),
+            message: format!(
+                "row {row}: expected {what}, found `{}`",
+                rec.iter().collect::<Vec<_>>().join(",")
+            ),
+        };
+        let m: f64 = rec
+            .get(0)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| bad("a motor_deg"))?;
+        let k = pose_at(motor, m).ok_or_else(|| bad("a motor angle of the sweep"))?;
+        let mounting: Phalanx = rec
+            .get(1)
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| bad("a mounting: proximal, medial or distal"))?;
+        out[mounting][k] = match rec.get(2).unwrap_or("") {
+            "" => None,
+            v => Some(v.parse().map_err(|_| bad("an inclination_deg"))?),
+        };
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inclinometer_csv_round_trips() {
+        let motor = [0.0, 18.0, 36.0];
+        let p = [Some(1.5), None, Some(-0.25)];
+        let m = [Some(10.0), Some(11.0), Some(12.0)];
+        let d = [None, None, Some(1e-3)];
+        let bytes =
+            write_inclinometer_csv(&motor, PerPhalanx::from_array([&p[..], &m, &d])).unwrap();
+        let back = read_inclinometer_csv(&bytes, "i.csv", &motor).unwrap();
+        assert_eq!(back.into_array(), [p.to_vec(), m.to_vec(), d.to_vec()]);
+        let e = read_inclinometer_csv(
+            b"motor_deg,mounting,inclination_deg\n5,medial,1\n",
+            "i.csv",
+            &motor,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("i.csv") && e.contains("row 2") && e.contains("motor angle of the sweep"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn estimates_fail_their_pose_with_the_place_and_name_the_strays() {
+        let motor = [0.0, 18.0];
+        let text = br#"{"poses":[
+            {"source":"laser","motor_deg":0,"joint_deg":{"proximal":0,"medial":1,"distal":2}},
+            {"source":"laser","motor_deg":18,"joint_deg":{"proximal":0,"medial":"x","distal":2}},
+            {"source":"sonar","motor_deg":0},
+            {"source":"white_light","motor_deg":7,"joint_deg":{}}
+        ]}"#;
+        let e = read_estimates(text, "e.json", &motor).unwrap();
+        assert_eq!(e.laser[0].as_ref().unwrap().joint_deg, [0.0, 1.0, 2.0]);
+        let why = e.laser[1].as_ref().unwrap_err();
+        assert!(
+            why.contains("poses[1]") && why.contains("joint_deg.medial"),
+            "{why}"
+        );
+        assert!(e.white_light.iter().all(Result::is_err));
+        assert_eq!(e.problems.len(), 2, "{:?}", e.problems);
+        assert!(e.problems[0].contains("sonar") && e.problems[1].contains("motor_deg 7"));
+        let e = read_estimates(b"[]", "e.json", &motor)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("e.json:") && e.contains("poses"), "{e}");
+    }
+}

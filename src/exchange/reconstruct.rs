@@ -1,0 +1,199 @@
+//! What `digitus reconstruct --json` prints, what an external reconstructor is given
+//! (`GEOMETRY.json`), and what it prints back.
+//!
+//! The reconstructor protocol: digitus runs `CMD ARGS… CLOUD.ply GEOMETRY.json` once per pose;
+//! CLOUD.ply is the pose's cloud ([`super::PlyCloud::of_pose`]) and GEOMETRY.json a
+//! [`Geometry`]. The program prints either `{"joint_deg":{"proximal":…,"medial":…,
+//! "distal":…}, "axes":[[x,y,z],[…],[…]]}` (`axes` optional: each phalanx's axis direction,
+//! base to tip, in the cloud's frame) or a [`ReconstructDocument`] of that one file.
+
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::reconstruct::{FitDiagnostics, PoseEstimate, SplitSummary};
+use crate::scenario::FitMethod;
+use crate::{PerPhalanx, Phalanx};
+
+/// `digitus reconstruct --json`: every pose of the files given, in order.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReconstructDocument {
+    /// The scenario file that gave the nominal finger.
+    pub finger: String,
+    pub instrument: &'static str,
+    pub method: FitMethod,
+    /// The finger plane's unit normal (instrument frame); None if no pose reconstructed.
+    pub plane_normal: Option<[f64; 3]>,
+    /// The pose whose proximal axis is the proximal reference.
+    pub reference_pose: Option<usize>,
+    pub poses: Vec<PoseDocument>,
+}
+
+/// One pose of a [`ReconstructDocument`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum PoseDocument {
+    Ok {
+        /// The file (or `+`-joined per-phalanx files) the pose came from.
+        file: String,
+        /// None where the sweep gave the pose no angles.
+        joint_deg: Option<PerPhalanx<f64>>,
+        axes: Vec<AxisDocument>,
+        diagnostics: FitDiagnostics,
+        split: Option<SplitSummary>,
+    },
+    Failed {
+        file: String,
+        error: String,
+    },
+}
+
+/// One fitted cylinder, mm, instrument frame.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisDocument {
+    pub phalanx: Phalanx,
+    pub start_mm: [f64; 3],
+    pub end_mm: [f64; 3],
+    pub direction: [f64; 3],
+    pub radius_mm: f64,
+}
+
+/// `GEOMETRY.json`: what an external reconstructor is told of the finger (what the built-in
+/// pipeline is told: the nominal radii and lengths, and the paints).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Geometry {
+    pub instrument: &'static str,
+    pub radius_mm: [f64; 3],
+    pub length_mm: [f64; 3],
+    /// The white-light paints: proximal, medial, distal, base, table.
+    pub paints: Vec<[u8; 3]>,
+}
+
+fn number(v: &Value, what: &str) -> Result<f64, String> {
+    v.as_f64()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("{what}: expected a finite number, found {v}"))
+}
+
+/// `[x, y, z]` (or `{"direction": [x, y, z], …}`, an axis of a [`ReconstructDocument`]).
+pub(super) fn vector(v: &Value, what: &str) -> Result<[f64; 3], String> {
+    let v = v.get("direction").unwrap_or(v);
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("{what}: expected [x, y, z], found {v}"))?;
+    Ok([
+        number(&a[0], what)?,
+        number(&a[1], what)?,
+        number(&a[2], what)?,
+    ])
+}
+
+/// `{"proximal":…,"medial":…,"distal":…}`, degrees; `what` names the place in messages.
+pub fn joint_deg_of(v: &Value, what: &str) -> Result<[f64; 3], String> {
+    if !v.is_object() {
+        return Err(format!(
+            "{what}: expected {{\"proximal\":…, \"medial\":…, \"distal\":…}}, found {v}"
+        ));
+    }
+    let get = |p: Phalanx| {
+        let k = p.name();
+        v.get(k)
+            .ok_or_else(|| format!("{what}.{k}: missing"))
+            .and_then(|x| number(x, &format!("{what}.{k}")))
+    };
+    Ok([
+        get(Phalanx::Proximal)?,
+        get(Phalanx::Medial)?,
+        get(Phalanx::Distal)?,
+    ])
+}
+
+/// Three axis directions (proximal, medial, distal).
+pub(super) fn axes_of(a: &Value, what: &str) -> Result<[[f64; 3]; 3], String> {
+    let a = a
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("{what}: expected three axes (proximal, medial, distal)"))?;
+    Ok([
+        vector(&a[0], &format!("{what}[0]"))?,
+        vector(&a[1], &format!("{what}[1]"))?,
+        vector(&a[2], &format!("{what}[2]"))?,
+    ])
+}
+
+/// A reconstructor's standard output: one pose's estimate, in either accepted shape.
+pub fn parse_reconstructor_output(stdout: &[u8]) -> Result<PoseEstimate, String> {
+    let text = String::from_utf8_lossy(stdout);
+    let v: Value = serde_json::from_str(text.trim()).map_err(|e| {
+        format!(
+            "expected JSON ({e}); it printed `{}`",
+            text.trim().chars().take(200).collect::<String>()
+        )
+    })?;
+    // A `digitus reconstruct --json` document of one file.
+    let pose = match v.get("poses") {
+        Some(p) => {
+            let p = p
+                .as_array()
+                .filter(|a| a.len() == 1)
+                .ok_or("poses: expected exactly one pose")?;
+            let p = &p[0];
+            if let Some(status) = p.get("status").and_then(Value::as_str)
+                && status != "ok"
+            {
+                let why = p.get("error").map(|e| e.to_string()).unwrap_or_default();
+                return Err(format!("the pose did not reconstruct: {status} {why}"));
+            }
+            p.clone()
+        }
+        None => v,
+    };
+    let joint_deg = joint_deg_of(
+        pose.get("joint_deg").ok_or("joint_deg: missing")?,
+        "joint_deg",
+    )?;
+    let axes = match pose.get("axes") {
+        None | Some(Value::Null) => None,
+        Some(a) => Some(axes_of(a, "axes")?),
+    };
+    Ok(PoseEstimate { joint_deg, axes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_output_shapes_are_read_and_nonsense_is_named() {
+        let p =
+            parse_reconstructor_output(br#"{"joint_deg":{"proximal":1,"medial":2.5,"distal":-3}}"#)
+                .unwrap();
+        assert_eq!(p.joint_deg, [1.0, 2.5, -3.0]);
+        assert_eq!(p.axes, None);
+        let p = parse_reconstructor_output(
+            br#"{"poses":[{"status":"ok","joint_deg":{"proximal":0,"medial":1,"distal":2},
+                 "axes":[{"direction":[1,0,0]},{"direction":[0,1,0]},{"direction":[0,0,1]}]}]}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            p.axes,
+            Some([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+        );
+        let e = parse_reconstructor_output(b"hello").unwrap_err();
+        assert!(e.contains("expected JSON"), "{e}");
+        let e =
+            parse_reconstructor_output(br#"{"joint_deg":{"proximal":"x","medial":1,"distal":2}}"#)
+                .unwrap_err();
+        assert!(e.contains("joint_deg.proximal"), "{e}");
+        let e =
+            parse_reconstructor_output(br#"{"joint_deg":{"proximal":1,"medial":2}}"#).unwrap_err();
+        assert!(e.contains("joint_deg.distal: missing"), "{e}");
+        let e =
+            parse_reconstructor_output(br#"{"poses":[{"status":"failed","error":"few points"}]}"#)
+                .unwrap_err();
+        assert!(
+            e.contains("did not reconstruct") && e.contains("few points"),
+            "{e}"
+        );
+    }
+}
