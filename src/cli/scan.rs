@@ -5,6 +5,7 @@ use digitus::exchange::{
 };
 use digitus::instrument::{Instrument, InstrumentFrame, acquire_laser, acquire_white_light};
 use digitus::physics::{Mechanism, TruthPose};
+use digitus::reconstruct::PoseCloud;
 use digitus::{PerPhalanx, Phalanx};
 
 use super::{Failure, write_atomic};
@@ -47,31 +48,23 @@ pub(crate) fn run(
     let (cloud, frame, truth): (PlyCloud, InstrumentFrame, TruthPose) = match instrument {
         Instrument::Laser => {
             let run = acquire_laser(&s, seed, Some(&[k])).map_err(|e| Failure::Input(e.into()))?;
-            let scan = &run.scans[0];
-            let mut points = Vec::new();
-            let mut labels = Vec::new();
-            for (j, c) in scan.clouds.iter().enumerate() {
-                points.extend(c.iter().map(|p| p.to_array()));
-                labels.extend(std::iter::repeat_n(j as i32, c.len()));
-            }
-            let cloud = PlyCloud {
-                points,
-                labels: Some(labels),
-                colours: None,
-                comments: comment("laser arm frame; label 0 proximal, 1 medial, 2 distal"),
-            };
+            let cloud = PlyCloud::of_pose(
+                &PoseCloud::Labelled(run.scans[0].clouds_mm()),
+                comment("laser arm frame; label 0 proximal, 1 medial, 2 distal"),
+            );
             (cloud, run.frame, run.truth.poses[k].clone())
         }
         Instrument::WhiteLight => {
             let run =
                 acquire_white_light(&s, seed, Some(&[k])).map_err(|e| Failure::Input(e.into()))?;
             let scan = &run.scans[0];
-            let cloud = PlyCloud {
-                points: scan.points_mm(),
-                labels: None,
-                colours: Some(scan.colours.clone()),
-                comments: comment("white-light rig frame, z along the observation direction"),
-            };
+            let cloud = PlyCloud::of_pose(
+                &PoseCloud::Coloured {
+                    points: scan.points_mm(),
+                    colours: scan.colours.clone(),
+                },
+                comment("white-light rig frame, z along the observation direction"),
+            );
             (cloud, run.rig.frame, run.truth.poses[k].clone())
         }
     };

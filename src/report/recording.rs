@@ -154,7 +154,7 @@ fn truth_segments(
 }
 
 fn fit_segments(f: &[FittedAxis; 3]) -> [([f64; 3], [f64; 3], f64); 3] {
-    [0, 1, 2].map(|j| (f[j].start_mm, f[j].end_mm, f[j].radius_mm))
+    f.each_ref().map(|a| (a.start_mm, a.end_mm, a.radius_mm))
 }
 
 fn strip(points: &[[f64; 3]]) -> rerun::LineStrips3D {
@@ -288,7 +288,7 @@ fn log_scanner(
             None => {}
         }
         if k < s.truth.poses.len() {
-            let seg = [0, 1, 2].map(|j| truth_segments(&s.truth, k, j, scene));
+            let seg = Phalanx::ALL.map(|p| truth_segments(&s.truth, k, p.index(), scene));
             log_truth_cylinders(rec, name, &seg)?;
             tip_truth.push(seg[2].1);
             rec.log(format!("world/truth/{name}/fingertip"), &strip(&tip_truth))
@@ -350,7 +350,7 @@ fn log_inclinometer_truth(
         }
         set_pose(rec, k, m);
         let seg = Phalanx::ALL.map(|p| truth_segments(&scene.inclinometer[p], k, p.index(), scene));
-        log_truth_cylinders(rec, "inclinometer", &seg)?;
+        log_truth_cylinders(rec, Source::Inclinometer.name(), &seg)?;
         tip.push(seg[2].1);
         rec.log("world/truth/inclinometer/fingertip", &strip(&tip))
             .map_err(err)?;
@@ -422,8 +422,8 @@ pub fn record_run(
     let motor: Vec<f64> = report.poses.iter().map(|p| p.motor_deg).collect();
     if let Some(scene) = scene {
         log_world(rec, &scene.paints)?;
-        log_scanner(rec, "laser", &scene.laser, scene, &motor)?;
-        log_scanner(rec, "white_light", &scene.white_light, scene, &motor)?;
+        log_scanner(rec, Source::Laser.name(), &scene.laser, scene, &motor)?;
+        log_scanner(rec, Source::WhiteLight.name(), &scene.white_light, scene, &motor)?;
         log_inclinometer_truth(rec, scene, &motor)?;
     }
     for source in Source::ALL {

@@ -1,10 +1,10 @@
 //! An uncompressed .rrd writer, as a rerun log sink over any `Write`.
 //!
-//! Why not rerun's `FileSink`: it always compresses with LZ4 (lz4_flex in its safe mode). On
-//! paper.toml's recording — 20 MB, nearly all of it the scanners' noisy f32 coordinates, which
-//! LZ4 hardly shrinks — compression was the largest single cost of the recording (28 % of it
-//! in a profile), for a file a few percent smaller. The encoding is rerun's own
-//! (`re_log_encoding::Encoder`, footer included); only the compression is off.
+//! Why not rerun's `FileSink`: it always compresses with LZ4 (lz4_flex in its safe mode). A
+//! recording is nearly all the scanners' noisy f32 coordinates, which LZ4 hardly shrinks, and
+//! compressing them is the largest single cost of writing it (docs/performance.md), for a file
+//! a few percent smaller. The encoding is rerun's own (`re_log_encoding::Encoder`, footer
+//! included); only the compression is off.
 //!
 //! The sink encodes on the thread that feeds it (rerun's batcher thread), so logging stays
 //! asynchronous. The writer is shared with a [`RrdWriterHandle`], whose `finish` writes the
