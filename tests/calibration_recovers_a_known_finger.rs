@@ -4,7 +4,7 @@
 mod common;
 
 use digitus::physics::{Mechanism, TargetCurves, calibrate, compare_to_target, oracle_sweep};
-use digitus::scenario::Phalanx;
+use digitus::Phalanx;
 
 /// A finger with every calibrated value well inside calibration's bounds and no upper stop
 /// reached, so that the target is exactly representable.

@@ -6,7 +6,7 @@ mod common;
 
 use digitus::instrument::{acquire_laser, acquire_white_light};
 use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, ReconstructError, View};
-use digitus::scenario::Phalanx;
+use digitus::Phalanx;
 
 fn laser_clouds() -> Vec<[Vec<[f64; 3]>; 3]> {
     let s = common::paper();

@@ -308,7 +308,7 @@ fn scans_are_bit_identical_for_one_seed() {
         let a = run(&format!("{instrument}_a.ply"));
         let b = run(&format!("{instrument}_b.ply"));
         assert_eq!(a, b, "{instrument}: two scans with one seed differ");
-        let cloud = digitus::instrument::read_ply(&a.0, "a.ply").unwrap();
+        let cloud = digitus::exchange::read_ply(&a.0, "a.ply").unwrap();
         assert!(cloud.points.len() > 1000);
         assert_eq!(cloud.labels.is_some(), instrument == "laser");
         assert_eq!(cloud.colours.is_some(), instrument == "white_light");
@@ -434,7 +434,7 @@ fn inclinometer_errors_have_the_configured_mean_and_spread() {
 #[test]
 fn the_inclinometer_loads_the_phalanx_it_is_on() {
     use digitus::instrument::read_inclinometer;
-    use digitus::scenario::Phalanx;
+    use digitus::Phalanx;
     let mut s = common::paper();
     s.variation = digitus::scenario::Variation::none();
     s.instruments.inclinometer.mass_g = 20.0;

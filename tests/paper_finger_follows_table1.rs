@@ -5,7 +5,8 @@ mod common;
 
 use digitus::paper;
 use digitus::physics::{RunConditions, TargetCurves, compare_to_target, simulate_sweep};
-use digitus::scenario::{Phalanx, Variation};
+use digitus::Phalanx;
+use digitus::scenario::Variation;
 
 fn table1_target() -> TargetCurves {
     let text =

@@ -4,7 +4,8 @@
 mod common;
 
 use digitus::physics::{Mechanism, RunConditions, oracle_sweep, simulate_sweep};
-use digitus::scenario::{Phalanx, Scenario, Variation};
+use digitus::Phalanx;
+use digitus::scenario::{Scenario, Variation};
 
 fn friction_free(mut s: Scenario) -> Scenario {
     for p in Phalanx::ALL {

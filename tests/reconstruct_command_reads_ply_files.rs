@@ -117,11 +117,11 @@ fn per_phalanx_laser_files_and_an_unreadable_file() {
     let dir = tempfile::tempdir().unwrap();
     let labelled = scan(dir.path(), "laser", 144.0);
     // Split the labelled file into three per-phalanx ASCII PLYs.
-    let cloud = digitus::instrument::read_ply(&std::fs::read(&labelled).unwrap(), "x").unwrap();
+    let cloud = digitus::exchange::read_ply(&std::fs::read(&labelled).unwrap(), "x").unwrap();
     let labels = cloud.labels.clone().unwrap();
     let mut parts = Vec::new();
     for (j, name) in ["proximal", "medial", "distal"].iter().enumerate() {
-        let part = digitus::instrument::PlyCloud {
+        let part = digitus::exchange::PlyCloud {
             points: cloud
                 .points
                 .iter()
@@ -134,7 +134,7 @@ fn per_phalanx_laser_files_and_an_unreadable_file() {
             comments: vec![],
         };
         let path = dir.path().join(format!("{name}.ply"));
-        std::fs::write(&path, digitus::instrument::write_ply(&part, true).unwrap()).unwrap();
+        std::fs::write(&path, digitus::exchange::write_ply(&part, digitus::exchange::PlyEncoding::Ascii).unwrap()).unwrap();
         parts.push(path);
     }
     let (status, doc, err) = reconstruct(

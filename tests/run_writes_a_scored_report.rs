@@ -157,7 +157,7 @@ fn run_writes_the_report_and_reproduces_the_paper_on_the_scenario_seed() {
 fn a_failing_source_is_reported_and_the_run_completes() {
     let mut s = common::paper();
     s.instruments.white_light.colours[0] = s.instruments.white_light.colours[4];
-    let r = digitus::score::score_run(&s, 7).unwrap();
+    let r = digitus::run::Run::new(&s).seed(7).report().unwrap();
     assert_eq!(r.summary.failed_poses, 11);
     for p in &r.poses {
         let wl = &p.sources.white_light;

@@ -9,7 +9,7 @@ fn varied() -> digitus::scenario::Scenario {
     s.variation.friction_spread = 0.3;
     s.variation.servo_error_deg = 0.2;
     s.variation.tendon_slack_mm = 0.05;
-    for p in digitus::scenario::Phalanx::ALL {
+    for p in digitus::Phalanx::ALL {
         s.joints.get_mut(p).friction_nmm = 0.5;
     }
     s
