@@ -423,7 +423,13 @@ pub fn record_run(
     if let Some(scene) = scene {
         log_world(rec, &scene.paints)?;
         log_scanner(rec, Source::Laser.name(), &scene.laser, scene, &motor)?;
-        log_scanner(rec, Source::WhiteLight.name(), &scene.white_light, scene, &motor)?;
+        log_scanner(
+            rec,
+            Source::WhiteLight.name(),
+            &scene.white_light,
+            scene,
+            &motor,
+        )?;
         log_inclinometer_truth(rec, scene, &motor)?;
     }
     for source in Source::ALL {

@@ -4,7 +4,7 @@
 //! nominal finger's fitted laws follow eq. 10 (R² ≥ 0.98) and give the paper's sequence of
 //! five motion ranges.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 
@@ -171,7 +171,7 @@ fn a_failing_source_is_reported_and_the_run_completes() {
             "two sources still give a spread"
         );
     }
-    assert!(r.logistic.white_light.medial.is_none());
-    assert!(r.logistic.laser.medial.is_some());
+    assert!(r.logistic.sources.white_light.medial.is_none());
+    assert!(r.logistic.sources.laser.medial.is_some());
     assert!(r.summary.rms_error_deg.white_light.medial.is_none());
 }

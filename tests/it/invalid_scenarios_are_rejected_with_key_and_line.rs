@@ -1,7 +1,7 @@
 //! Every class of bad scenario is rejected with the file, the line of the fault, the key and
 //! what was expected; `digitus validate` exits 2 on them and 0 on a valid file.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

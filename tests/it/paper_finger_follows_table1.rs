@@ -1,11 +1,11 @@
 //! The calibrated paper finger: its friction-free truth follows the Table 1 logistic curves
 //! within 1.5° RMS per phalanx and closes in the sequence of the paper's §6.
 
-mod common;
+use crate::common;
 
+use digitus::Phalanx;
 use digitus::paper;
 use digitus::physics::{RunConditions, TargetCurves, compare_to_target, simulate_sweep};
-use digitus::Phalanx;
 use digitus::scenario::Variation;
 
 fn table1_target() -> TargetCurves {

@@ -8,7 +8,7 @@
 //! radius purge; the minimax start followed them and the medial start fit
 //! was left without points (TooFewPoints). The detached-cluster purge removes them.
 
-mod common;
+use crate::common;
 
 use digitus::instrument::acquire_white_light;
 use digitus::physics::Mechanism;

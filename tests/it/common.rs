@@ -1,4 +1,5 @@
-#![allow(dead_code)]
+//! Helpers the behaviour modules share: the project root, paper.toml, the digitus binary.
+
 use std::path::{Path, PathBuf};
 
 use digitus::scenario::{Scenario, load_file};
@@ -9,6 +10,11 @@ pub fn root() -> PathBuf {
 
 pub fn paper() -> Scenario {
     load_file(&root().join("scenarios/paper.toml")).expect("paper.toml is valid")
+}
+
+/// scenarios/ci/quick.toml: paper.toml with six poses and sparser instruments.
+pub fn quick() -> Scenario {
+    load_file(&root().join("scenarios/ci/quick.toml")).expect("quick.toml is valid")
 }
 
 pub fn paper_text() -> String {

@@ -1,6 +1,6 @@
 //! The same scenario and seed give bit-identical truth; another seed gives another run.
 
-mod common;
+use crate::common;
 
 use digitus::physics::{RunConditions, simulate_sweep};
 

@@ -2,7 +2,7 @@
 //! reported in the file that sets the key; loops are refused. Parameter overrides (the
 //! Monte-Carlo grid) change one number and are validated like a file.
 
-mod common;
+use crate::common;
 
 use digitus::scenario::{load_file, with_overrides};
 

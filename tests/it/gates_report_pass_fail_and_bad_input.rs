@@ -3,7 +3,7 @@
 //! table, the error and the JUnit XML; a scenario without gates or with a bad bound is bad
 //! input (exit 2).
 
-mod common;
+use crate::common;
 
 fn gate(args: &[&str]) -> std::process::Output {
     common::digitus(std::iter::once("gate").chain(args.iter().copied()))

@@ -1,7 +1,7 @@
 //! Every parallel part of digitus (calibration starts, instrument poses, reconstructed poses)
 //! gives bit-identical results on one thread and on several.
 
-mod common;
+use crate::common;
 
 use digitus::instrument::{acquire_laser, acquire_white_light};
 use digitus::physics::{TargetCurves, calibrate};

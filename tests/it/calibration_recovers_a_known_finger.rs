@@ -1,10 +1,10 @@
 //! `calibrate` recovers the curves of a known mechanism from a perturbed start, and rejects a
 //! malformed target file with the line and column at fault.
 
-mod common;
+use crate::common;
 
-use digitus::physics::{Mechanism, TargetCurves, calibrate, compare_to_target, oracle_sweep};
 use digitus::Phalanx;
+use digitus::physics::{Mechanism, TargetCurves, calibrate, compare_to_target, oracle_sweep};
 
 /// A finger with every calibrated value well inside calibration's bounds and no upper stop
 /// reached, so that the target is exactly representable.

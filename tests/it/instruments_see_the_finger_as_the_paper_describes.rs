@@ -2,7 +2,7 @@
 //! instruments saw (complete laser coverage, a partial white-light view), never a surface
 //! turned away from them, mix colours along image edges, and reject bad settings.
 
-mod common;
+use crate::common;
 
 use std::collections::HashMap;
 
@@ -433,8 +433,8 @@ fn inclinometer_errors_have_the_configured_mean_and_spread() {
 
 #[test]
 fn the_inclinometer_loads_the_phalanx_it_is_on() {
-    use digitus::instrument::read_inclinometer;
     use digitus::Phalanx;
+    use digitus::instrument::read_inclinometer;
     let mut s = common::paper();
     s.variation = digitus::scenario::Variation::none();
     s.instruments.inclinometer.mass_g = 20.0;

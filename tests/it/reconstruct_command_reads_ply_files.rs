@@ -3,7 +3,7 @@
 //! documented shape and angles that match the scans' truth files; an unreadable file fails
 //! its pose alone, with exit code 1.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;
@@ -134,7 +134,11 @@ fn per_phalanx_laser_files_and_an_unreadable_file() {
             comments: vec![],
         };
         let path = dir.path().join(format!("{name}.ply"));
-        std::fs::write(&path, digitus::exchange::write_ply(&part, digitus::exchange::PlyEncoding::Ascii).unwrap()).unwrap();
+        std::fs::write(
+            &path,
+            digitus::exchange::write_ply(&part, digitus::exchange::PlyEncoding::Ascii).unwrap(),
+        )
+        .unwrap();
         parts.push(path);
     }
     let (status, doc, err) = reconstruct(

@@ -2,7 +2,7 @@
 //! threads give identical `summary.json`; two shards merged equal the unsharded study; a
 //! study killed after some trials and resumed equals the uninterrupted one.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Stdio};

@@ -4,9 +4,9 @@
 //! non-numeric estimates fail their poses with the file, the entry and what was expected; a
 //! reconstructor that exits non-zero or hangs fails only its pose.
 
-mod common;
+use crate::common;
 
-use common::{digitus, succeeds};
+use crate::common::{digitus, succeeds};
 
 use std::path::Path;
 use std::process::Command;

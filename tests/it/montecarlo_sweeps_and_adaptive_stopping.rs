@@ -1,7 +1,7 @@
 //! A declared parameter sweep runs one study per grid point and draws the sensitivity curves;
 //! an adaptive study runs whole batches and reports its JCGM 101 §7.9 stability check.
 
-mod common;
+use crate::common;
 
 #[test]
 fn a_parameter_sweep_gives_one_study_per_point_and_sensitivity_curves() {

@@ -2,12 +2,12 @@
 //! holds the documented entities, its time series carry report.json's values exactly, and it
 //! is complete (footer and all) also when the command is interrupted with Ctrl-C.
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use common::{digitus, quick_with, succeeds};
+use crate::common::{digitus, quick_with, succeeds};
 use re_log_encoding::DecoderApp;
 use rerun::external::re_log_types::{LogMsg, StoreKind};
 use rerun::log::Chunk;

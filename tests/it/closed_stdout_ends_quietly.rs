@@ -1,7 +1,7 @@
 //! Regression: `digitus truth … | head -3` panicked ("failed printing to stdout: Broken pipe")
 //! once `head` had closed the pipe. A closed stdout now ends the command quietly.
 
-mod common;
+use crate::common;
 
 use std::process::{Command, Stdio};
 

@@ -2,7 +2,7 @@
 //! the synthetic laser clouds of paper.toml recovers every phalanx axis to within 0.01°; it
 //! sees only the clouds (instrument frame) and the nominal radii.
 
-mod common;
+use crate::common;
 
 use digitus::instrument::acquire_laser;
 use digitus::physics::Mechanism;

@@ -3,7 +3,7 @@
 //! nominal radii and lengths, recovers the joint angles within the targets: RMS
 //! ≤ 0.1° per phalanx for the laser and ≤ 0.5° for the white light, in both formulations.
 
-mod common;
+use crate::common;
 
 use digitus::instrument::{acquire_laser, acquire_white_light};
 use digitus::physics::TruthSweep;

@@ -1,10 +1,10 @@
 //! With friction and run-to-run variation off, the rapier sweep must settle where the
 //! independent quasi-static oracle puts the finger: within 0.1° at every pose.
 
-mod common;
+use crate::common;
 
-use digitus::physics::{Mechanism, RunConditions, oracle_sweep, simulate_sweep};
 use digitus::Phalanx;
+use digitus::physics::{Mechanism, RunConditions, oracle_sweep, simulate_sweep};
 use digitus::scenario::{Scenario, Variation};
 
 fn friction_free(mut s: Scenario) -> Scenario {

@@ -2,11 +2,11 @@
 //! empty colour class — fails its own pose with a typed error, never a panic, and the other
 //! poses of the sweep still reconstruct (their angles are reported).
 
-mod common;
+use crate::common;
 
+use digitus::Phalanx;
 use digitus::instrument::{acquire_laser, acquire_white_light};
 use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, ReconstructError, View};
-use digitus::Phalanx;
 
 fn laser_clouds() -> Vec<[Vec<[f64; 3]>; 3]> {
     let s = common::paper();
