@@ -15,8 +15,8 @@
 
 use serde::Serialize;
 
-use super::finger::{V3, plane_normal};
-use super::pipeline::FingerFit;
+use super::fit::FingerFit;
+use super::fit::{V3, plane_normal};
 
 /// The joint angles of a sweep's poses, degrees, proximal/medial/distal; None where the pose
 /// did not reconstruct.

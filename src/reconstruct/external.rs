@@ -25,7 +25,7 @@ use std::time::Duration;
 use serde_json::Value;
 use wait_timeout::ChildExt;
 
-use super::sweep::PoseCloud;
+use super::pose_cloud::PoseCloud;
 use crate::instrument::{PlyCloud, write_ply};
 
 /// The command and its limits.

@@ -7,37 +7,26 @@
 //! lengths ([`NominalFinger`]); never truth. Output: fitted axes, diagnostics, angles.
 
 mod angles;
-mod cluster;
-mod cylinder;
 mod error;
 mod external;
-mod finger;
-mod grid;
-mod loss;
-mod minimax;
+mod fit;
 mod nominal;
 mod pipeline;
-mod purge;
-mod segment;
-mod solver;
-mod sweep;
-mod tube;
-mod vote;
+mod pose_cloud;
+mod split;
 
 pub use angles::{SweepAngles, sweep_angles, sweep_angles_of};
-pub use cluster::main_clusters;
-pub use cylinder::{CylinderFit, fit_cylinder, fit_phalanx, residuals};
 pub use error::ReconstructError;
 pub use external::{ExternalPose, ExternalReconstructor, joint_deg_of};
-pub use minimax::{
-    Eq9, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction, width_2d,
+pub use fit::{
+    CylinderFit, Eq9, FingerFit, FitDiagnostics, FittedAxis, View, fit_cylinder, fit_finger,
+    fit_phalanx, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction,
+    residuals, width_2d,
 };
 pub use nominal::NominalFinger;
-pub use pipeline::{
-    FingerFit, FitDiagnostics, FittedAxis, PhalanxClouds, View, fit_finger, split_by_colour,
+pub use pipeline::{Pipeline, PoseReconstruction, SplitSummary, SweepReconstruction};
+pub use pose_cloud::PoseCloud;
+pub use split::{
+    PhalanxClouds, main_clusters, majority_vote, nearest_colour, radius_inliers, split_by_colour,
     split_labelled,
 };
-pub use purge::radius_inliers;
-pub use segment::nearest_colour;
-pub use sweep::{Pipeline, PoseCloud, PoseReconstruction, SplitSummary, SweepReconstruction};
-pub use vote::majority_vote;

@@ -1,379 +1,89 @@
-//! One pose through the paper's pipeline (§3.2–3.3): purge, split into phalanges, minimax
-//! start, per-cylinder start fit (`start_phalanx`), hinge-band clean-up, then the
-//! three-cylinder fit.
-//!
-//! The paper starts its three-cylinder fit from the minimax directions (eq. 9). Here each
-//! cylinder is first fitted alone from that direction (`start_phalanx`), which gives the joint
-//! fit a point on each axis (on the axis side of a partial arc: a cylinder of the same radius
-//! also fits the arc from the other side), the robust scale of each phalanx's residuals (the
-//! loss scale) and the points that belong to a neighbour. The joint fit's optimum does not
-//! depend on the start when it converges; a start from the bare minimax directions was not
-//! tried.
+//! A sweep's clouds through the pipeline: every pose on its own (in parallel; nothing random,
+//! so the result does not depend on the thread count), a failing pose recorded with its
+//! error, then the joint angles of the poses that reconstructed.
 
-use serde::Serialize;
+use rayon::prelude::*;
 
-use super::cluster::main_clusters;
-use super::cylinder::select;
-use super::cylinder::{CylinderFit, start_phalanx};
+use super::angles::{SweepAngles, sweep_angles};
 use super::error::ReconstructError;
-use super::finger::{Axes, FitSetup, V3, plane_normal, solve};
-use super::loss::RobustLoss;
+use super::fit::{FingerFit, View, fit_finger};
 use super::nominal::NominalFinger;
-use super::purge::radius_inliers;
-use super::segment::nearest_colour;
-use super::tube::tube_distance;
-use super::vote::majority_vote;
-use crate::scenario::{FitMethod, Reconstruction};
+use super::pose_cloud::PoseCloud;
+use super::split::{PhalanxClouds, split_by_colour, split_labelled};
+use crate::scenario::Reconstruction;
 
-/// How much of each phalanx's surface the instrument saw.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum View {
-    /// All around (the laser arm).
-    Complete,
-    /// One side, seen along +z of the instrument frame (the white-light pair): the axes lie
-    /// behind the points.
-    Partial,
+/// What the pipeline needs besides the clouds.
+#[derive(Clone, Debug)]
+pub struct Pipeline<'a> {
+    pub finger: NominalFinger,
+    pub settings: &'a Reconstruction,
+    pub view: View,
+    /// Paints of the colour classes: proximal, medial, distal, then any others (base, table).
+    pub paints: &'a [[u8; 3]],
 }
 
-/// A pose's cloud split into the three phalanges (proximal, medial, distal), mm, instrument
-/// frame, with what the purge and the clean-up removed or changed.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PhalanxClouds {
-    pub clouds: [Vec<[f64; 3]>; 3],
-    /// Points dropped as isolated outliers.
+/// One pose's outcome: the split clouds' bookkeeping and the fit, or the error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseReconstruction {
+    pub split: Option<SplitSummary>,
+    pub fit: Result<FingerFit, ReconstructError>,
+}
+
+/// What the purge and the split did to a pose's cloud.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SplitSummary {
+    pub points: [usize; 3],
     pub purged: usize,
-    /// Points dropped with a detached cluster (see `cluster.rs`).
     pub detached: usize,
-    /// Points whose colour class the majority vote changed.
     pub relabelled: usize,
-    /// Points of other classes (base, table, background) left out.
     pub other: usize,
 }
 
-fn check_finite(points: &[[f64; 3]]) -> Result<(), ReconstructError> {
-    match points.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-        Some(index) => Err(ReconstructError::NonFinite { index }),
-        None => Ok(()),
-    }
+/// A sweep's reconstruction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepReconstruction {
+    pub poses: Vec<PoseReconstruction>,
+    /// None if no pose reconstructed.
+    pub angles: Option<SweepAngles>,
 }
 
-/// The points that survive the radius-outlier purge and the detached-cluster purge, and how
-/// many each dropped.
-fn purge(points: &[[f64; 3]], settings: &Reconstruction) -> (Vec<[f64; 3]>, usize, usize) {
-    let keep = radius_inliers(
-        points,
-        settings.purge_radius_mm,
-        settings.purge_min_neighbours,
-    );
-    let kept = select(points, &keep);
-    let isolated = points.len() - kept.len();
-    if settings.cluster_gap_mm == 0.0 {
-        return (kept, isolated, 0);
-    }
-    let main = main_clusters(&kept, settings.cluster_gap_mm, settings.cluster_min_share);
-    let clustered = select(&kept, &main);
-    let detached = kept.len() - clustered.len();
-    (clustered, isolated, detached)
-}
-
-/// Laser clouds arrive one per phalanx: each is purged of isolated points.
-pub fn split_labelled(
-    clouds: &[Vec<[f64; 3]>; 3],
-    settings: &Reconstruction,
-) -> Result<PhalanxClouds, ReconstructError> {
-    let mut out = PhalanxClouds::default();
-    for (j, c) in clouds.iter().enumerate() {
-        check_finite(c).map_err(|e| e.in_phalanx(j))?;
-        let (kept, dropped, detached) = purge(c, settings);
-        out.clouds[j] = kept;
-        out.purged += dropped;
-        out.detached += detached;
-    }
-    Ok(out)
-}
-
-/// A white-light cloud is one merged cloud: each point goes to the nearest of `paints`
-/// (proximal, medial, distal, then any other classes such as base and table), the majority
-/// vote cleans the classes up, the phalanx classes are kept and purged of isolated points.
-pub fn split_by_colour(
-    points: &[[f64; 3]],
-    colours: &[[u8; 3]],
-    paints: &[[u8; 3]],
-    settings: &Reconstruction,
-) -> Result<PhalanxClouds, ReconstructError> {
-    if paints.len() < 3 {
-        return Err(ReconstructError::Input(format!(
-            "expected at least 3 paints (proximal, medial, distal), found {}",
-            paints.len()
-        )));
-    }
-    if colours.len() != points.len() {
-        return Err(ReconstructError::Input(format!(
-            "{} points but {} colours",
-            points.len(),
-            colours.len()
-        )));
-    }
-    check_finite(points)?;
-    let first = nearest_colour(colours, paints);
-    let classes = majority_vote(points, &first, paints.len(), settings.vote_radius_mm);
-    let mut out = PhalanxClouds {
-        relabelled: first.iter().zip(&classes).filter(|(a, b)| a != b).count(),
-        ..PhalanxClouds::default()
-    };
-    let mut split: [Vec<[f64; 3]>; 3] = Default::default();
-    for (p, &c) in points.iter().zip(&classes) {
-        if c < 3 {
-            split[c].push(*p);
-        } else {
-            out.other += 1;
-        }
-    }
-    for (j, c) in split.into_iter().enumerate() {
-        let (kept, dropped, detached) = purge(&c, settings);
-        // Empty, or only isolated stray points (mixed colours along another body's edge).
-        if kept.is_empty() {
-            return Err(ReconstructError::EmptyClass {
-                phalanx: crate::scenario::Phalanx::ALL[j],
-            });
-        }
-        out.clouds[j] = kept;
-        out.purged += dropped;
-        out.detached += detached;
-    }
-    Ok(out)
-}
-
-/// One fitted phalanx cylinder, mm, instrument frame.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FittedAxis {
-    /// The proximal hinge point.
-    pub start_mm: [f64; 3],
-    /// The distal end: the next hinge, or the fingertip.
-    pub end_mm: [f64; 3],
-    /// Unit direction from start to end.
-    pub direction: [f64; 3],
-    pub radius_mm: f64,
-}
-
-/// How well one pose's fit went.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FitDiagnostics {
-    pub method: FitMethod,
-    /// Points each phalanx's fit used (after purge, split and hinge-band clean-up).
-    pub points: [usize; 3],
-    /// RMS of the geometric residuals (distance to the cylinder's surface) per phalanx.
-    pub residual_rms_mm: [f64; 3],
-    /// 1.4826 × median |residual| per phalanx: the noise the fit sees, outliers aside.
-    pub robust_sigma_mm: [f64; 3],
-    /// Share of each phalanx's points farther than three robust σ from its surface: end caps,
-    /// neighbours' points near the hinges, outliers. The robust loss bounds their pull; they
-    /// dominate `residual_rms_mm`.
-    pub off_surface_fraction: [f64; 3],
-    /// Largest distance of the six cylinder end points from their least-squares plane.
-    pub coplanarity_mm: f64,
-    /// Distance from the end of each cylinder to the start of the next (proximal–medial,
-    /// medial–distal).
-    pub hinge_gap_mm: [f64; 2],
-    /// Neighbour points removed from each cloud near the hinges.
-    pub band_points_removed: usize,
-    /// Residual evaluations the solver made.
-    pub evaluations: usize,
-    pub converged: bool,
-    /// The solver's termination reason.
-    pub termination: String,
-    /// √(λmax/λmin) of the column-scaled normal matrix (1e16 = singular; a straight finger in
-    /// the chain method leaves its plane's roll unobserved).
-    pub condition_number: f64,
-}
-
-/// One pose's reconstruction.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FingerFit {
-    pub axes: [FittedAxis; 3],
-    pub diagnostics: FitDiagnostics,
-}
-
-impl FingerFit {
-    pub fn directions(&self) -> [[f64; 3]; 3] {
-        self.axes.each_ref().map(|a| a.direction)
-    }
-}
-
-fn v(p: &[f64; 3]) -> V3 {
-    V3::new(p[0], p[1], p[2])
-}
-
-fn robust_sigma(res: impl Iterator<Item = f64>) -> f64 {
-    super::cylinder::robust_sigma(res.collect())
-}
-
-/// Fits the finger to one pose's phalanx clouds, seeing only the clouds and the nominal
-/// radii and lengths.
-pub fn fit_finger(
-    clouds: &PhalanxClouds,
-    finger: &NominalFinger,
-    settings: &Reconstruction,
-    view: View,
-) -> Result<FingerFit, ReconstructError> {
-    // Each cylinder alone, from its minimax direction.
-    let mut starts: Vec<(CylinderFit, Vec<bool>, Vec<f64>)> = Vec::with_capacity(3);
-    for j in 0..3 {
-        let r = finger.radius_mm[j];
-        let behind = match view {
-            View::Complete => 0.0,
-            View::Partial => 2.0 * r / std::f64::consts::PI,
-        };
-        starts.push(start_phalanx(&clouds.clouds[j], r, behind).map_err(|e| e.in_phalanx(j))?);
-    }
-    // σ of each start's kept points (their residuals come with the start).
-    let sigma: [f64; 3] = std::array::from_fn(|j| {
-        let (_, keep, res) = &starts[j];
-        robust_sigma(res.iter().zip(keep).filter(|(_, k)| **k).map(|(r, _)| *r))
-    });
-
-    // Hinge bands: a point the own start rejects but a neighbour's start fits goes.
-    let mut used: [Vec<V3>; 3] = Default::default();
-    let mut band_points_removed = 0;
-    for j in 0..3usize {
-        let neighbours: Vec<usize> = [j.wrapping_sub(1), j + 1]
-            .into_iter()
-            .filter(|&k| k < 3)
-            .collect();
-        for (p, keep) in clouds.clouds[j].iter().zip(&starts[j].1) {
-            let foreign = !keep
-                && neighbours.iter().any(|&k| {
-                    let f = &starts[k].0;
-                    let off = (v(p) - v(&f.point)).cross(&v(&f.direction)).norm();
-                    (off - finger.radius_mm[k]).abs() <= 3.0 * sigma[k].max(1e-6)
-                });
-            if foreign {
-                band_points_removed += 1;
-            } else {
-                used[j].push(v(p));
+impl Pipeline<'_> {
+    /// Purge and split one pose's cloud.
+    pub fn split(&self, cloud: &PoseCloud) -> Result<PhalanxClouds, ReconstructError> {
+        match cloud {
+            PoseCloud::Labelled(c) => split_labelled(c, self.settings),
+            PoseCloud::Coloured { points, colours } => {
+                split_by_colour(points, colours, self.paints, self.settings)
             }
         }
     }
 
-    // Orient each direction towards the tip (from the centroids of the points it kept) and
-    // place each cylinder's hinge so that it is centred on the extent of those points.
-    let centroid: [V3; 3] = std::array::from_fn(|j| {
-        let (sum, n) = clouds.clouds[j]
-            .iter()
-            .zip(&starts[j].1)
-            .filter(|(_, k)| **k)
-            .fold((V3::zeros(), 0usize), |(s, n), (p, _)| (s + v(p), n + 1));
-        sum / n.max(1) as f64
-    });
-    let mut start = Axes {
-        hinge: [V3::zeros(); 3],
-        dir: [V3::zeros(); 3],
-    };
-    for j in 0..3 {
-        let mut d = v(&starts[j].0.direction);
-        let toward = if j < 2 {
-            centroid[j + 1] - centroid[j]
-        } else {
-            centroid[2] - centroid[1]
-        };
-        if d.dot(&toward) < 0.0 {
-            d = -d;
-        }
-        let c = v(&starts[j].0.point);
-        let (lo, hi) = clouds.clouds[j]
-            .iter()
-            .zip(&starts[j].1)
-            .filter(|(_, k)| **k)
-            .map(|(p, _)| (v(p) - c).dot(&d))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-                (a.min(t), b.max(t))
-            });
-        start.hinge[j] = c + d * (0.5 * (lo + hi) - 0.5 * finger.length_mm[j]);
-        start.dir[j] = d;
-    }
-
-    let setup = FitSetup {
-        method: settings.method,
-        radius: finger.radius_mm,
-        length: finger.length_mm,
-        loss: std::array::from_fn(|j| RobustLoss {
-            kind: settings.loss,
-            scale: (settings.loss_scale_sigmas * sigma[j]).max(1e-6),
-        }),
-        constraint_weight: settings.constraint_weight,
-    };
-    let solved = solve([&used[0][..], &used[1][..], &used[2][..]], &start, &setup)?;
-    let a = solved.axes;
-
-    // The residuals alone (`tube_distance` is `tube_residual`'s residual without the
-    // gradients: 8 % of a white-light pose's fit went into the gradients thrown away here).
-    let res: [Vec<f64>; 3] = std::array::from_fn(|j| {
-        used[j]
-            .iter()
-            .map(|p| {
-                tube_distance(
-                    p,
-                    &a.hinge[j],
-                    &a.dir[j],
-                    finger.length_mm[j],
-                    finger.radius_mm[j],
-                )
-            })
-            .collect()
-    });
-    let sigma_fit: [f64; 3] = std::array::from_fn(|j| robust_sigma(res[j].iter().copied()));
-    if !solved.converged {
-        return Err(ReconstructError::NotConverged {
-            termination: solved.termination,
-            evaluations: solved.evaluations,
-        });
-    }
-    // A fit whose typical residual is a tenth of the radius has not found the phalanx: the
-    // angles it would give mean nothing.
-    for j in 0..3 {
-        if !(sigma_fit[j] <= 0.1 * finger.radius_mm[j]) {
-            return Err(ReconstructError::PoorFit {
-                phalanx: crate::scenario::Phalanx::ALL[j],
-                sigma_mm: sigma_fit[j],
-                radius_mm: finger.radius_mm[j],
-            });
+    /// One pose through the whole pipeline.
+    pub fn pose(&self, cloud: &PoseCloud) -> PoseReconstruction {
+        match self.split(cloud) {
+            Err(e) => PoseReconstruction {
+                split: None,
+                fit: Err(e),
+            },
+            Ok(split) => PoseReconstruction {
+                split: Some(SplitSummary {
+                    points: split.clouds.each_ref().map(Vec::len),
+                    purged: split.purged,
+                    detached: split.detached,
+                    relabelled: split.relabelled,
+                    other: split.other,
+                }),
+                fit: fit_finger(&split, &self.finger, self.settings, self.view),
+            },
         }
     }
-    let ends: [V3; 3] = std::array::from_fn(|j| a.hinge[j] + a.dir[j] * finger.length_mm[j]);
-    let corners: Vec<V3> = a.hinge.iter().chain(&ends).copied().collect();
-    let mean = corners.iter().sum::<V3>() / 6.0;
-    let spread: Vec<V3> = corners.iter().map(|c| c - mean).collect();
-    let normal = plane_normal(&spread);
-    let coplanarity_mm = spread
-        .iter()
-        .map(|c| c.dot(&normal).abs())
-        .fold(0.0, f64::max);
-    Ok(FingerFit {
-        axes: std::array::from_fn(|j| FittedAxis {
-            start_mm: a.hinge[j].into(),
-            end_mm: ends[j].into(),
-            direction: a.dir[j].into(),
-            radius_mm: finger.radius_mm[j],
-        }),
-        diagnostics: FitDiagnostics {
-            method: settings.method,
-            points: std::array::from_fn(|j| used[j].len()),
-            residual_rms_mm: std::array::from_fn(|j| {
-                (res[j].iter().map(|r| r * r).sum::<f64>() / res[j].len().max(1) as f64).sqrt()
-            }),
-            robust_sigma_mm: sigma_fit,
-            off_surface_fraction: std::array::from_fn(|j| {
-                let limit = 3.0 * sigma_fit[j];
-                res[j].iter().filter(|r| r.abs() > limit).count() as f64
-                    / res[j].len().max(1) as f64
-            }),
-            coplanarity_mm,
-            hinge_gap_mm: [0, 1].map(|j| (ends[j] - a.hinge[j + 1]).norm()),
-            band_points_removed,
-            evaluations: solved.evaluations,
-            converged: solved.converged,
-            termination: solved.termination,
-            condition_number: solved.condition_number,
-        },
-    })
+
+    /// Every pose of a sweep, in sweep order (the first that reconstructs is the proximal
+    /// reference).
+    pub fn sweep(&self, clouds: &[PoseCloud]) -> SweepReconstruction {
+        let poses: Vec<PoseReconstruction> = clouds.par_iter().map(|c| self.pose(c)).collect();
+        let fits: Vec<Option<&FingerFit>> = poses.iter().map(|p| p.fit.as_ref().ok()).collect();
+        let angles = sweep_angles(&fits);
+        SweepReconstruction { poses, angles }
+    }
 }

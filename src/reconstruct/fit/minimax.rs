@@ -10,7 +10,7 @@
 //! edge's direction scored by the hull's support across it (O(h²) in the hull size). The brute
 //! force over all candidate edges is kept as the tests' oracle.
 
-use super::error::ReconstructError;
+use crate::reconstruct::error::ReconstructError;
 
 type P2 = [f64; 2];
 

@@ -17,8 +17,8 @@
 //! running sum would: the results differ from a point-at-a-time loop by rounding, and are
 //! the same on every run and thread count (the lanes are fixed by the points' order).
 
-use super::finger::V3;
 use super::loss::RobustLoss;
+use super::three_cylinders::V3;
 use crate::scenario::LossKind;
 use wide::f64x4;
 
@@ -511,8 +511,8 @@ pub(crate) fn cost_sum(cloud: &Lanes, tube: &Tube, loss: RobustLoss) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::loss::CostSum;
     use super::*;
-    use crate::reconstruct::loss::CostSum;
 
     #[test]
     fn tube_gradients_match_finite_differences() {
@@ -566,7 +566,7 @@ mod tests {
 
     /// Points about a tube: most near its surface, some beyond each hinge, some far off.
     fn scattered(n: usize, tube: &Tube) -> Vec<V3> {
-        let [e1, e2] = super::super::finger::perpendiculars(tube.dir);
+        let [e1, e2] = super::super::three_cylinders::perpendiculars(tube.dir);
         let mut k = 0.377_f64;
         let mut next = || {
             k = (k * 7919.0 + 0.317).fract();

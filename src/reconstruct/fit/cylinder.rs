@@ -6,9 +6,10 @@
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
-use super::error::ReconstructError;
 use super::solver::{NormalProblem, minimise, symmetrise};
 use super::tube::{F, Lanes, masked};
+use crate::reconstruct::error::ReconstructError;
+use crate::reconstruct::split::select;
 
 /// A fitted cylinder: a point on its axis, its unit direction, the RMS of the residuals and the
 /// solver's iterations.
@@ -293,16 +294,6 @@ pub(crate) fn start_phalanx(
     };
     let keep: Vec<bool> = res.iter().map(|r| r.abs() <= 3.0 * sigma).collect();
     Ok((fit, keep, res))
-}
-
-/// The points whose flag is set.
-pub(crate) fn select(points: &[[f64; 3]], keep: &[bool]) -> Vec<[f64; 3]> {
-    points
-        .iter()
-        .zip(keep)
-        .filter(|(_, k)| **k)
-        .map(|(p, _)| *p)
-        .collect()
 }
 
 /// Distance to the fitted axis minus the radius, per point, mm.

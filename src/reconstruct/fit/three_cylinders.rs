@@ -21,10 +21,10 @@
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
-use super::error::ReconstructError;
 use super::loss::RobustLoss;
 use super::solver::{NormalProblem, accumulate, condition_number, minimise, symmetrise};
 use super::tube::{Lanes, Tube, cost_sum, normal_sums};
+use crate::reconstruct::error::ReconstructError;
 use crate::scenario::FitMethod;
 
 pub(crate) type V3 = Vector3<f64>;
