@@ -8,7 +8,9 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
 use digitus::physics::{Mechanism, RunConditions, simulate_sweep};
-use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, View, fit_finger, fit_phalanx};
+use digitus::reconstruct::{
+    NominalFinger, Pipeline, PoseCloud, ReconstructSettings, View, fit_finger, fit_phalanx,
+};
 use digitus::scenario::FitMethod;
 
 fn bench(c: &mut Criterion) {
@@ -77,14 +79,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| fit_phalanx(&wl_phalanx, radius, 2.0 * radius / std::f64::consts::PI).unwrap())
     });
     for method in [FitMethod::Paper, FitMethod::Chain] {
-        let mut settings = s.reconstruct.clone();
-        settings.method = method;
+        let mut settings = ReconstructSettings::from(&s.reconstruct);
+        settings.fit.method = method;
         // The coarse view's points stand 0.47 mm apart: neighbourhoods to match.
-        settings.purge_radius_mm = 1.5;
-        settings.vote_radius_mm = 2.0;
+        settings.split.purge_radius_mm = 1.5;
+        settings.split.vote_radius_mm = 2.0;
         let pipeline = Pipeline {
             finger,
-            settings: &settings,
+            settings,
             view: View::Partial,
             paints: &s.instruments.white_light.colours,
         };
@@ -98,14 +100,14 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(
             format!("white_light_{wl_points}_fit_only_{method:?}"),
-            |b| b.iter(|| fit_finger(&split, &finger, &settings, View::Partial).unwrap()),
+            |b| b.iter(|| fit_finger(&split, &finger, &settings.fit, View::Partial).unwrap()),
         );
         // The laser pose with the scenario's own purge settings.
-        let mut laser_settings = s.reconstruct.clone();
-        laser_settings.method = method;
+        let mut laser_settings = ReconstructSettings::from(&s.reconstruct);
+        laser_settings.fit.method = method;
         let pipeline = Pipeline {
             view: View::Complete,
-            settings: &laser_settings,
+            settings: laser_settings,
             ..pipeline
         };
         let n: usize = laser.clouds.iter().map(Vec::len).sum();
@@ -118,7 +120,7 @@ fn bench(c: &mut Criterion) {
         let n: usize = split.clouds.iter().map(Vec::len).sum();
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("laser_pose_{n}_fit_only_{method:?}"), |b| {
-            b.iter(|| fit_finger(&split, &finger, &laser_settings, View::Complete).unwrap())
+            b.iter(|| fit_finger(&split, &finger, &laser_settings.fit, View::Complete).unwrap())
         });
     }
     g.finish();

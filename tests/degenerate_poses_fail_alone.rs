@@ -36,7 +36,7 @@ fn a_bad_laser_pose_fails_alone() {
         .collect();
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: View::Complete,
         paints: &[],
     };
@@ -137,7 +137,7 @@ fn an_empty_colour_class_fails_its_white_light_pose_alone() {
     }
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: View::Partial,
         paints: &paints,
     };

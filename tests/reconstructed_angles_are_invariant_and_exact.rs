@@ -55,7 +55,7 @@ fn angles(clouds: [[Vec<[f64; 3]>; 3]; 2], method: FitMethod) -> [f64; 3] {
     let s = settings(method);
     let pipeline = Pipeline {
         finger: FINGER,
-        settings: &s,
+        settings: (&s).into(),
         view: View::Complete,
         paints: &[],
     };

@@ -8,7 +8,8 @@ mod common;
 use digitus::instrument::{acquire_laser, acquire_white_light};
 use digitus::physics::TruthSweep;
 use digitus::reconstruct::{
-    FingerFit, NominalFinger, View, fit_finger, split_by_colour, split_labelled, sweep_angles,
+    FingerFit, NominalFinger, ReconstructSettings, View, fit_finger, split_by_colour,
+    split_labelled, sweep_angles,
 };
 use digitus::scenario::{FitMethod, Scenario};
 
@@ -66,8 +67,9 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
     let run = acquire_laser(&s, 1, None).unwrap();
     check("laser", &run.scans, &run.truth, 0.1, |scan, s| {
         let clouds = scan.clouds_mm();
-        let split = split_labelled(&clouds, &s.reconstruct).unwrap();
-        fit_finger(&split, &finger, &s.reconstruct, View::Complete).unwrap()
+        let settings = ReconstructSettings::from(&s.reconstruct);
+        let split = split_labelled(&clouds, &settings.split).unwrap();
+        fit_finger(&split, &finger, &settings.fit, View::Complete).unwrap()
     });
 }
 
@@ -78,13 +80,14 @@ fn white_light_angles_within_half_a_degree_rms() {
     let run = acquire_white_light(&s, 1, None).unwrap();
     check("white light", &run.scans, &run.truth, 0.5, |scan, s| {
         let pts: Vec<[f64; 3]> = scan.points_mm();
+        let settings = ReconstructSettings::from(&s.reconstruct);
         let split = split_by_colour(
             &pts,
             &scan.colours,
             &s.instruments.white_light.colours,
-            &s.reconstruct,
+            &settings.split,
         )
         .unwrap();
-        fit_finger(&split, &finger, &s.reconstruct, View::Partial).unwrap()
+        fit_finger(&split, &finger, &settings.fit, View::Partial).unwrap()
     });
 }

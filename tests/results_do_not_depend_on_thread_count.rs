@@ -79,7 +79,7 @@ fn reconstruction_is_identical_on_one_and_two_threads() {
         .collect();
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: View::Complete,
         paints: &[],
     };

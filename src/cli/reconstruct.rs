@@ -152,7 +152,7 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
 
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: match instrument {
             Instrument::Laser => View::Complete,
             Instrument::WhiteLight => View::Partial,

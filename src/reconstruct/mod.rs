@@ -13,20 +13,22 @@ mod fit;
 mod nominal;
 mod pipeline;
 mod pose_cloud;
+mod settings;
 mod split;
 
 pub use angles::{SweepAngles, sweep_angles, sweep_angles_of};
 pub use error::ReconstructError;
 pub use external::{ExternalPose, ExternalReconstructor, joint_deg_of};
 pub use fit::{
-    CylinderFit, Eq9, FingerFit, FitDiagnostics, FittedAxis, View, fit_cylinder, fit_finger,
-    fit_phalanx, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction,
-    residuals, width_2d,
+    CylinderFit, Eq9, FingerFit, FitDiagnostics, FitSettings, FittedAxis, View, fit_cylinder,
+    fit_finger, fit_phalanx, minimax_direction_2d, minimax_direction_2d_brute_force,
+    phalanx_direction, residuals, width_2d,
 };
 pub use nominal::NominalFinger;
 pub use pipeline::{Pipeline, PoseReconstruction, SplitSummary, SweepReconstruction};
 pub use pose_cloud::PoseCloud;
+pub use settings::ReconstructSettings;
 pub use split::{
-    PhalanxClouds, main_clusters, majority_vote, nearest_colour, radius_inliers, split_by_colour,
-    split_labelled,
+    PhalanxClouds, SplitSettings, main_clusters, majority_vote, nearest_colour, radius_inliers,
+    split_by_colour, split_labelled,
 };

@@ -9,14 +9,14 @@ use super::error::ReconstructError;
 use super::fit::{FingerFit, View, fit_finger};
 use super::nominal::NominalFinger;
 use super::pose_cloud::PoseCloud;
+use super::settings::ReconstructSettings;
 use super::split::{PhalanxClouds, split_by_colour, split_labelled};
-use crate::scenario::Reconstruction;
 
 /// What the pipeline needs besides the clouds.
 #[derive(Clone, Debug)]
 pub struct Pipeline<'a> {
     pub finger: NominalFinger,
-    pub settings: &'a Reconstruction,
+    pub settings: ReconstructSettings,
     pub view: View,
     /// Paints of the colour classes: proximal, medial, distal, then any others (base, table).
     pub paints: &'a [[u8; 3]],
@@ -51,9 +51,9 @@ impl Pipeline<'_> {
     /// Purge and split one pose's cloud.
     pub fn split(&self, cloud: &PoseCloud) -> Result<PhalanxClouds, ReconstructError> {
         match cloud {
-            PoseCloud::Labelled(c) => split_labelled(c, self.settings),
+            PoseCloud::Labelled(c) => split_labelled(c, &self.settings.split),
             PoseCloud::Coloured { points, colours } => {
-                split_by_colour(points, colours, self.paints, self.settings)
+                split_by_colour(points, colours, self.paints, &self.settings.split)
             }
         }
     }
@@ -73,7 +73,7 @@ impl Pipeline<'_> {
                     relabelled: split.relabelled,
                     other: split.other,
                 }),
-                fit: fit_finger(&split, &self.finger, self.settings, self.view),
+                fit: fit_finger(&split, &self.finger, &self.settings.fit, self.view),
             },
         }
     }

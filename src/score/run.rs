@@ -478,7 +478,7 @@ fn score_runs(
 
     let laser_pipeline = Pipeline {
         finger,
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: View::Complete,
         paints: &paints,
     };

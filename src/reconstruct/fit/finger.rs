@@ -19,7 +19,22 @@ use super::tube::tube_distance;
 use crate::reconstruct::error::ReconstructError;
 use crate::reconstruct::nominal::NominalFinger;
 use crate::reconstruct::split::PhalanxClouds;
-use crate::scenario::{FitMethod, Reconstruction};
+use crate::scenario::{FitMethod, LossKind};
+
+/// What the finger fit reads of the reconstruction settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitSettings {
+    /// The formulation: `Paper` (penalties) or `Chain` (constraints exact).
+    pub method: FitMethod,
+    /// The robust loss on the point residuals.
+    pub loss: LossKind,
+    /// The loss scale, in robust standard deviations of each phalanx's residuals after its
+    /// start fit.
+    pub loss_scale_sigmas: f64,
+    /// Weight of the `Paper` method's hinge-continuity and coplanarity penalties, relative to
+    /// all of a pose's points seeing the same error.
+    pub constraint_weight: f64,
+}
 
 /// How much of each phalanx's surface the instrument saw.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,7 +115,7 @@ fn robust_sigma(res: impl Iterator<Item = f64>) -> f64 {
 pub fn fit_finger(
     clouds: &PhalanxClouds,
     finger: &NominalFinger,
-    settings: &Reconstruction,
+    settings: &FitSettings,
     view: View,
 ) -> Result<FingerFit, ReconstructError> {
     // Each cylinder alone, from its minimax direction.

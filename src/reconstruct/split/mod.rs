@@ -18,7 +18,20 @@ pub use segment::nearest_colour;
 pub use vote::majority_vote;
 
 use crate::reconstruct::error::ReconstructError;
-use crate::scenario::Reconstruction;
+
+/// What the split reads of the reconstruction settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitSettings {
+    /// Radius-outlier purge: a point needs `purge_min_neighbours` others within this radius.
+    pub purge_radius_mm: f64,
+    pub purge_min_neighbours: usize,
+    /// The majority vote's radius (see `vote.rs`); 0 turns the vote off.
+    pub vote_radius_mm: f64,
+    /// Detached-cluster purge: clusters of touching grid cells this wide (0 turns it off);
+    /// clusters with fewer than `cluster_min_share` of the largest one's points go.
+    pub cluster_gap_mm: f64,
+    pub cluster_min_share: f64,
+}
 
 /// A pose's cloud split into the three phalanges (proximal, medial, distal), mm, instrument
 /// frame, with what the purge and the clean-up removed or changed.
@@ -44,7 +57,7 @@ fn check_finite(points: &[[f64; 3]]) -> Result<(), ReconstructError> {
 
 /// The points that survive the radius-outlier purge and the detached-cluster purge, and how
 /// many each dropped.
-fn purge(points: &[[f64; 3]], settings: &Reconstruction) -> (Vec<[f64; 3]>, usize, usize) {
+fn purge(points: &[[f64; 3]], settings: &SplitSettings) -> (Vec<[f64; 3]>, usize, usize) {
     let keep = radius_inliers(
         points,
         settings.purge_radius_mm,
@@ -64,7 +77,7 @@ fn purge(points: &[[f64; 3]], settings: &Reconstruction) -> (Vec<[f64; 3]>, usiz
 /// Laser clouds arrive one per phalanx: each is purged of isolated points.
 pub fn split_labelled(
     clouds: &[Vec<[f64; 3]>; 3],
-    settings: &Reconstruction,
+    settings: &SplitSettings,
 ) -> Result<PhalanxClouds, ReconstructError> {
     let mut out = PhalanxClouds::default();
     for (j, c) in clouds.iter().enumerate() {
@@ -84,7 +97,7 @@ pub fn split_by_colour(
     points: &[[f64; 3]],
     colours: &[[u8; 3]],
     paints: &[[u8; 3]],
-    settings: &Reconstruction,
+    settings: &SplitSettings,
 ) -> Result<PhalanxClouds, ReconstructError> {
     if paints.len() < 3 {
         return Err(ReconstructError::Input(format!(
