@@ -84,7 +84,7 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
     let inputs = inputs(&a, instrument)?;
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
-        settings: &s.reconstruct,
+        settings: (&s.reconstruct).into(),
         view: match instrument {
             Instrument::Laser => View::Complete,
             Instrument::WhiteLight => View::Partial,

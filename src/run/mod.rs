@@ -133,7 +133,7 @@ impl<'a> Run<'a> {
         let paints = s.instruments.white_light.colours;
         let laser_pipeline = Pipeline {
             finger,
-            settings: &s.reconstruct,
+            settings: (&s.reconstruct).into(),
             view: View::Complete,
             paints: &paints,
         };
