@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use digitus::instrument::{Body, Scene, acquire_laser, acquire_white_light};
 use digitus::physics::Mechanism;
 use digitus::scenario::Scenario;
-use rapier3d_f64::glamx::DVec3;
+use glam::DVec3;
 
 /// Poses of paper.toml at θ = 0, 72 and 144°.
 const POSES: [usize; 3] = [0, 4, 8];

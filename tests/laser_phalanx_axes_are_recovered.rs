@@ -7,7 +7,6 @@ mod common;
 use digitus::instrument::acquire_laser;
 use digitus::physics::Mechanism;
 use digitus::reconstruct::fit_phalanx;
-use rapier3d_f64::glamx::DVec3;
 
 #[test]
 fn laser_phalanx_axes_within_a_hundredth_of_a_degree() {
@@ -22,7 +21,7 @@ fn laser_phalanx_axes_within_a_hundredth_of_a_degree() {
             // Truth, for scoring only: the axis in the arm's frame.
             let axis = run
                 .frame
-                .dir_to_instrument(DVec3::from_array(run.truth.poses[k].links[j].axis));
+                .dir_to_instrument(run.truth.poses[k].links[j].axis);
             let err = common::axis_error_deg(fit.direction, axis);
             assert!(err < 0.01, "pose {k}, phalanx {j}: axis off by {err:.4}°");
             assert!(

@@ -25,7 +25,7 @@ fn bits(s: &digitus::scenario::Scenario, seed: u64, run: &str) -> Vec<u64> {
             v.extend(
                 p.links
                     .iter()
-                    .flat_map(|l| l.hinge.iter().chain(&l.axis).map(|x| x.to_bits())),
+                    .flat_map(|l| l.hinge.to_array().into_iter().chain(l.axis.to_array()).map(|x| x.to_bits())),
             );
             v.push(p.tension.to_bits());
             v.push(p.motor_actual.to_bits());

@@ -13,7 +13,6 @@ mod common;
 use digitus::instrument::acquire_white_light;
 use digitus::physics::Mechanism;
 use digitus::reconstruct::{fit_phalanx, main_clusters, nearest_colour, radius_inliers};
-use rapier3d_f64::glamx::DVec3;
 
 #[test]
 fn white_light_phalanx_axes_within_a_tenth_of_a_degree() {
@@ -52,7 +51,7 @@ fn white_light_phalanx_axes_within_a_tenth_of_a_degree() {
             let axis = run
                 .rig
                 .frame
-                .dir_to_instrument(DVec3::from_array(run.truth.poses[k].links[j].axis));
+                .dir_to_instrument(run.truth.poses[k].links[j].axis);
             let err = common::axis_error_deg(fit.direction, axis);
             assert!(err < 0.1, "pose {k}, phalanx {j}: axis off by {err:.4}°");
             worst = worst.max(err);

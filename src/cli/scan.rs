@@ -88,8 +88,8 @@ pub(crate) fn run(
     for p in Phalanx::ALL {
         let j = p.index();
         joints.insert(p.name().into(), json!(truth.joints[j].to_degrees()));
-        let start = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].hinge) * 1e3;
-        let dir = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].axis);
+        let start = truth.links[j].hinge * 1e3;
+        let dir = truth.links[j].axis;
         let end = start + dir * (m.lengths[j] * 1e3);
         axes.insert(
             p.name().into(),

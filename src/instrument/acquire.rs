@@ -1,7 +1,7 @@
 //! One acquisition run of an instrument: its own physical sweep, its frame placed once for the
 //! whole sweep, and a scan of every pose, each draw on its own keyed stream.
 
-use rapier3d_f64::glamx::DVec3;
+use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::physics::{Mechanism, RunConditions, TruthSweep, simulate_sweep};

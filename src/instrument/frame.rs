@@ -3,7 +3,7 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 /// The rigid transform from the instrument frame to the finger's base frame, mm. The
 /// instrument frame's z axis is its observation direction.

@@ -4,7 +4,7 @@
 //! hinges (the operators crop by hand).
 
 use rand::Rng;
-use rapier3d_f64::glamx::DVec3;
+use glam::DVec3;
 
 use crate::scenario::LaserArm;
 

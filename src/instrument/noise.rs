@@ -3,7 +3,7 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rapier3d_f64::glamx::DVec3;
+use glam::DVec3;
 
 #[derive(Clone, Copy, Debug)]
 pub struct RangeNoise {

@@ -9,9 +9,11 @@
 //! closed form (a quadratic for the side, two planes for the caps) is checked against parry
 //! on random rays in the tests below.
 
-use rapier3d_f64::glamx::DVec3;
 #[cfg(test)]
-use rapier3d_f64::{glamx::DQuat, math::Pose};
+use glam::DQuat;
+use glam::DVec3;
+#[cfg(test)]
+use rapier3d_f64::math::Pose;
 use wide::f64x4;
 
 use crate::physics::{Mechanism, TruthPose};
@@ -256,10 +258,9 @@ impl Scene {
     /// The finger of `mech` at `pose`, with the table plane `table_offset_mm` behind the
     /// flexion plane (at z = −offset in the base frame, facing +z); no table if `None`.
     pub fn new(mech: &Mechanism, pose: &TruthPose, table_offset_mm: Option<f64>) -> Scene {
-        let mm = |v: [f64; 3]| DVec3::new(v[0], v[1], v[2]) * 1e3;
         let axes: [PhalanxAxis; 3] = std::array::from_fn(|j| {
-            let start = mm(pose.links[j].hinge);
-            let dir = DVec3::from_array(pose.links[j].axis).normalize();
+            let start = pose.links[j].hinge * 1e3;
+            let dir = pose.links[j].axis.normalize();
             PhalanxAxis {
                 start,
                 end: start + dir * mech.lengths[j] * 1e3,

@@ -5,7 +5,7 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use rapier3d_f64::glamx::DVec3;
+use glam::DVec3;
 
 use crate::scenario::WhiteLight;
 

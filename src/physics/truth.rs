@@ -1,16 +1,24 @@
 //! What the physics stage hands on: the true state of the finger at each pose of one run.
 
-use serde::Serialize;
+use glam::DVec3;
+use serde::{Serialize, Serializer};
 
 /// A body's pose in the base frame: planar, since every hinge turns about +z.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinkPose {
     /// Proximal hinge point of the phalanx, m.
-    pub hinge: [f64; 3],
+    #[serde(serialize_with = "as_array")]
+    pub hinge: DVec3,
     /// Unit vector along the phalanx axis, from its proximal hinge towards the tip.
-    pub axis: [f64; 3],
+    #[serde(serialize_with = "as_array")]
+    pub axis: DVec3,
     /// Rotation of the body about +z from the open finger, rad.
     pub angle: f64,
+}
+
+/// A vector as the three numbers `[x, y, z]` (glam is built without its serde feature).
+fn as_array<S: Serializer>(v: &DVec3, s: S) -> Result<S::Ok, S::Error> {
+    v.to_array().serialize(s)
 }
 
 /// The settled finger at one commanded motor angle.

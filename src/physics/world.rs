@@ -267,10 +267,10 @@ impl FingerWorld {
             let b = &self.world.bodies[self.links[j]];
             let axis = *b.rotation() * Vector::X;
             let centre = b.translation();
-            let hinge = centre - axis * (0.5 * self.mech.lengths[j]);
+            // rapier's `Vector` is glam's `DVec3` (glamx re-exports glam): handed on as it is.
             LinkPose {
-                hinge: [hinge.x, hinge.y, hinge.z],
-                axis: [axis.x, axis.y, axis.z],
+                hinge: centre - axis * (0.5 * self.mech.lengths[j]),
+                axis,
                 angle: relative_angle(&base_rot, b.rotation()),
             }
         })

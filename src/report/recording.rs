@@ -24,7 +24,7 @@
 //!
 //! Never opens files or viewers: the caller hands a stream with its sinks set.
 
-use rapier3d_f64::glamx::{DQuat, DVec3};
+use glam::{DQuat, DVec3};
 use rerun::RecordingStream;
 
 use super::error::ReportError;
@@ -157,8 +157,8 @@ fn truth_segments(
     scene: &RunScene,
 ) -> ([f64; 3], [f64; 3], f64) {
     let l = &t.poses[k].links[j];
-    let a = DVec3::from_array(l.hinge) * 1000.0;
-    let b = a + DVec3::from_array(l.axis) * scene.finger.length_mm[j];
+    let a = l.hinge * 1000.0;
+    let b = a + l.axis * scene.finger.length_mm[j];
     (a.to_array(), b.to_array(), scene.finger.radius_mm[j])
 }
 

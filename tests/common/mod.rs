@@ -20,8 +20,8 @@ pub fn bin() -> &'static Path {
 }
 
 /// Angle between a fitted axis direction and a true one, degrees (sign-free).
-pub fn axis_error_deg(fitted: [f64; 3], truth: rapier3d_f64::glamx::DVec3) -> f64 {
-    rapier3d_f64::glamx::DVec3::from_array(fitted)
+pub fn axis_error_deg(fitted: [f64; 3], truth: glam::DVec3) -> f64 {
+    glam::DVec3::from_array(fitted)
         .normalize()
         .dot(truth.normalize())
         .abs()
