@@ -100,6 +100,16 @@ macro_rules! vocabulary {
                 $container { $($field: f($enum::$variant, self.$field),)+ }
             }
 
+            /// The value of `key` (as `self[key]`).
+            pub fn get(&self, key: $enum) -> &T {
+                &self[key]
+            }
+
+            /// The value of `key`, to change (as `&mut self[key]`).
+            pub fn get_mut(&mut self, key: $enum) -> &mut T {
+                &mut self[key]
+            }
+
             /// A container of references.
             pub fn as_ref(&self) -> $container<&T> {
                 $container { $($field: &self.$field,)+ }

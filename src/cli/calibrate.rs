@@ -3,7 +3,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use digitus::physics::{TargetCurves, calibrate};
-use digitus::scenario::Phalanx;
+use digitus::Phalanx;
 
 use super::{Failure, write_atomic};
 

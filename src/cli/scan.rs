@@ -78,8 +78,8 @@ pub(crate) fn run(
 
     let phalanges = PerPhalanx::from_fn(|p: Phalanx| {
         let j = p.index();
-        let start = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].hinge) * 1e3;
-        let dir = rapier3d_f64::glamx::DVec3::from_array(truth.links[j].axis);
+        let start = truth.links[j].hinge * 1e3;
+        let dir = truth.links[j].axis;
         let end = start + dir * (m.lengths[j] * 1e3);
         ScanAxis {
             axis_start_mm: frame.to_instrument(start).to_array(),

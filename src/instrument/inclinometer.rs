@@ -5,7 +5,8 @@ use rand_distr::{Distribution, Normal};
 
 use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
 use crate::rng;
-use crate::scenario::{Phalanx, Scenario};
+use crate::Phalanx;
+use crate::scenario::Scenario;
 
 use super::error::InstrumentError;
 

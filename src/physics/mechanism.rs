@@ -2,7 +2,8 @@
 //! moment arms, the masses under gravity. Both the rapier sweep and the oracle evaluate the
 //! tendon forces through this one definition, so they differ only in how they find equilibrium.
 
-use crate::scenario::{Phalanx, Scenario};
+use crate::Phalanx;
+use crate::scenario::Scenario;
 
 const MM: f64 = 1e-3;
 const DEG: f64 = std::f64::consts::PI / 180.0;

@@ -1,4 +1,4 @@
-use crate::scenario::Phalanx;
+use crate::Phalanx;
 
 /// Failures of the reconstruction stage. A failure belongs to one pose; the other poses of a
 /// sweep still reconstruct.

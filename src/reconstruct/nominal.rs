@@ -1,7 +1,8 @@
 //! What the reconstruction may know of the finger: its nominal phalanx radii and hinge-to-hinge
 //! lengths (paper §3.3), nothing else.
 
-use crate::scenario::{Phalanx, Scenario};
+use crate::Phalanx;
+use crate::scenario::Scenario;
 
 /// Nominal geometry, mm, proximal to distal.
 #[derive(Clone, Copy, Debug, PartialEq)]

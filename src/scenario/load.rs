@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use super::Phalanx;
+use crate::Phalanx;
 use super::error::ScenarioError;
 use super::model::Scenario;
 
@@ -698,12 +698,9 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             }
         };
         let mut sources = |prefix: &str, b: &super::SourceBounds| {
-            for (src, pb) in ["laser", "white_light", "inclinometer"]
-                .iter()
-                .zip(b.to_array())
-            {
-                for (p, v) in Phalanx::ALL.iter().zip(pb.unwrap_or_default().to_array()) {
-                    if let Some(v) = v {
+            for (src, pb) in b.iter() {
+                for (p, v) in pb.unwrap_or_default().iter() {
+                    if let Some(v) = *v {
                         bound(format!("{prefix}.{src}.{p}"), v);
                     }
                 }

@@ -19,6 +19,3 @@ pub use model::{
 };
 pub use rewrite::rewrite;
 pub use study::{Gates, MonteCarlo, MonteCarloGates, ParameterSweep, PhalanxBounds, SourceBounds};
-
-/// Re-exported here while the stages move to the crate root's name.
-pub use crate::Phalanx;

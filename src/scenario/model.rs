@@ -69,23 +69,8 @@ pub struct PhalanxGeometry {
     pub mass_g: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Phalanges {
-    pub proximal: PhalanxGeometry,
-    pub medial: PhalanxGeometry,
-    pub distal: PhalanxGeometry,
-}
-
-impl Phalanges {
-    pub fn get(&self, p: super::Phalanx) -> &PhalanxGeometry {
-        match p {
-            super::Phalanx::Proximal => &self.proximal,
-            super::Phalanx::Medial => &self.medial,
-            super::Phalanx::Distal => &self.distal,
-        }
-    }
-}
+/// The three phalanges' nominal geometry (`[phalanges.proximal]` …).
+pub type Phalanges = crate::PerPhalanx<PhalanxGeometry>;
 
 /// The fixed base (the palm side of the proximal hinge): a cylinder along −x from the hinge.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -125,30 +110,8 @@ pub struct Joint {
     pub antagonist_moment_arm_mm: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Joints {
-    pub proximal: Joint,
-    pub medial: Joint,
-    pub distal: Joint,
-}
-
-impl Joints {
-    pub fn get(&self, p: super::Phalanx) -> &Joint {
-        match p {
-            super::Phalanx::Proximal => &self.proximal,
-            super::Phalanx::Medial => &self.medial,
-            super::Phalanx::Distal => &self.distal,
-        }
-    }
-    pub fn get_mut(&mut self, p: super::Phalanx) -> &mut Joint {
-        match p {
-            super::Phalanx::Proximal => &mut self.proximal,
-            super::Phalanx::Medial => &mut self.medial,
-            super::Phalanx::Distal => &mut self.distal,
-        }
-    }
-}
+/// The three hinge pins (`[joints.proximal]` …), each between a phalanx and the body before it.
+pub type Joints = crate::PerPhalanx<Joint>;
 
 /// The motor and the actuator (flexor) tendon.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -235,7 +235,7 @@ pub fn fit_finger(
     for j in 0..3 {
         if !(sigma_fit[j] <= 0.1 * finger.radius_mm[j]) {
             return Err(ReconstructError::PoorFit {
-                phalanx: crate::scenario::Phalanx::ALL[j],
+                phalanx: crate::Phalanx::ALL[j],
                 sigma_mm: sigma_fit[j],
                 radius_mm: finger.radius_mm[j],
             });

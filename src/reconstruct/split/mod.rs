@@ -132,7 +132,7 @@ pub fn split_by_colour(
         // Empty, or only isolated stray points (mixed colours along another body's edge).
         if kept.is_empty() {
             return Err(ReconstructError::EmptyClass {
-                phalanx: crate::scenario::Phalanx::ALL[j],
+                phalanx: crate::Phalanx::ALL[j],
             });
         }
         out.clouds[j] = kept;
