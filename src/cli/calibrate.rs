@@ -2,8 +2,8 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use digitus::physics::{TargetCurves, calibrate};
 use digitus::Phalanx;
+use digitus::physics::{TargetCurves, calibrate};
 
 use super::{Failure, write_atomic};
 

@@ -1,9 +1,9 @@
 //! An instrument's reference frame: where its coordinates are measured from. Fixed for a whole
 //! sweep (paper Figs. 4–5: every pose of one instrument overlaps in one frame).
 
+use glam::{DMat3, DQuat, DVec3};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use glam::{DMat3, DQuat, DVec3};
 
 /// The rigid transform from the instrument frame to the finger's base frame, mm. The
 /// instrument frame's z axis is its observation direction.

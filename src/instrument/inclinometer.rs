@@ -3,9 +3,9 @@
 
 use rand_distr::{Distribution, Normal};
 
+use crate::Phalanx;
 use crate::physics::{RunConditions, TruthSweep, simulate_sweep};
 use crate::rng;
-use crate::Phalanx;
 use crate::scenario::Scenario;
 
 use super::error::InstrumentError;

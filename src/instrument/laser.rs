@@ -3,8 +3,8 @@
 //! phalanx, in the arm's frame, and each keeps a band of the neighbouring bodies near its
 //! hinges (the operators crop by hand).
 
-use rand::Rng;
 use glam::DVec3;
+use rand::Rng;
 
 use crate::scenario::LaserArm;
 

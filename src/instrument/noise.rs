@@ -1,9 +1,9 @@
 //! The error model shared by the two scanners: range noise along the ray that grows with the
 //! incidence angle, dropouts at grazing incidence, outliers along the ray, quantisation.
 
+use glam::DVec3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use glam::DVec3;
 
 #[derive(Clone, Copy, Debug)]
 pub struct RangeNoise {
@@ -50,7 +50,7 @@ impl RangeNoise {
     ) -> Option<DVec3> {
         let cos = (-dir.dot(normal)).clamp(0.0, 1.0);
         let half_pi = std::f64::consts::FRAC_PI_2;
-        // The angle itself only inside the dropout band (acos per point was 4 % of a trial).
+        // The angle itself only inside the dropout band (an acos per point is a measurable share of a trial).
         if cos < self.band_cos {
             let theta = cos.acos();
             if theta >= half_pi - 1e-9 {

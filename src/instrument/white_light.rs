@@ -3,9 +3,9 @@
 //! merged cloud with the image colour of every point. Colours mix along every edge of the
 //! image (mixed pixels), so a colour segmentation mislabels a thin band there.
 
+use glam::DVec3;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use glam::DVec3;
 
 use crate::scenario::WhiteLight;
 

@@ -8,9 +8,8 @@
 //! The world holds no colliders. The phalanges take part in no contact (cylinders that meet at
 //! a point hinge overlap as soon as the joint flexes; the real phalanges are shaped to clear
 //! each other), the masses come from the mechanism, and the instruments cast their rays
-//! against their own closed-form shapes placed at the link poses (`instrument::Scene`). The
-//! colliders the first version carried did nothing but cost their AABB and broad-phase
-//! updates at every step.
+//! against their own closed-form shapes placed at the link poses (`instrument::Scene`).
+//! Colliders would only cost their AABB and broad-phase updates at every step.
 
 use rapier3d_f64::math::{Rotation, Vector};
 use rapier3d_f64::prelude::*;

@@ -38,7 +38,7 @@ use crate::report::{RunScene, ScannerScene};
 use crate::scenario::Scenario;
 use crate::score::{RunReport, SourceSweep, inclinometer_sweep, report_from};
 
-/// One run of a scenario: what it is seeded with, and what replaces the defaults. Build it with
+/// One run of a scenario: what it is seeded with, and what it uses instead of the defaults. Build it with
 /// [`Run::new`] and the setters, then ask for the [`report`](Run::report).
 #[derive(Clone, Copy, Debug)]
 pub struct Run<'a> {

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use crate::Phalanx;
 use super::error::ScenarioError;
 use super::model::Scenario;
+use crate::Phalanx;
 
 /// How deep `extends` chains may go.
 const MAX_EXTENDS: usize = 8;

@@ -22,11 +22,13 @@ fn bits(s: &digitus::scenario::Scenario, seed: u64, run: &str) -> Vec<u64> {
         .iter()
         .flat_map(|p| {
             let mut v: Vec<u64> = p.joints.iter().map(|x| x.to_bits()).collect();
-            v.extend(
-                p.links
-                    .iter()
-                    .flat_map(|l| l.hinge.to_array().into_iter().chain(l.axis.to_array()).map(|x| x.to_bits())),
-            );
+            v.extend(p.links.iter().flat_map(|l| {
+                l.hinge
+                    .to_array()
+                    .into_iter()
+                    .chain(l.axis.to_array())
+                    .map(|x| x.to_bits())
+            }));
             v.push(p.tension.to_bits());
             v.push(p.motor_actual.to_bits());
             v

@@ -1,10 +1,8 @@
 //! Robust losses on the point residuals. The solver minimises Σ 2ρ(r) by iteratively
 //! reweighted least squares inside Levenberg–Marquardt: each point enters the normal equations
 //! with the weight w(r) = ρ′(r)/r, which makes the gradient exact (Σ ψ(r)·∇r) and, for Huber
-//! and Cauchy, the model a majoriser of the loss. (The first version transformed each residual
-//! to sign(r)·√(2ρ(r)), a logarithm and a root per point per assembly; together with the
-//! solver's statistical stop this version took the white-light fits from 1.4 to 2.1 M
-//! points/s, at the same accuracy.)
+//! and Cauchy, the model a majoriser of the loss, with no logarithm or root per point per
+//! assembly (as transforming each residual to sign(r)·√(2ρ(r)) would need).
 //!
 //! The loops over the points evaluate the loss four lanes at a time (`tube.rs`); the point-
 //! by-point forms here (`cost`, `weight`, `CostSum`) are the definitions those are tested
@@ -47,8 +45,8 @@ impl RobustLoss {
 
 /// Σ 2ρ(r) over many residuals. For the Cauchy loss, Σ c²·ln(1 + uᵢ) is taken as
 /// c²·ln Π(1 + uᵢ), the product folded into the sum before it can overflow: one logarithm per
-/// thousands of points instead of one per point (`ln_1p` was 15 % of a laser pose's
-/// reconstruction). The product's rounding is a relative 1e-16 a factor, far inside the
+/// thousands of points instead of one per point (`ln_1p` per point is a large share of a laser
+/// pose's reconstruction). The product's rounding is a relative 1e-16 a factor, far inside the
 /// solver's 1e-10 cost tolerance.
 #[cfg(test)]
 pub(crate) struct CostSum {

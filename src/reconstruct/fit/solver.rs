@@ -1,10 +1,9 @@
 //! Levenberg–Marquardt on the normal equations, for the point fits.
 //!
 //! Why not the `levenberg-marquardt` crate (which the calibration uses): it factors the full
-//! m × n Jacobian by pivoted Householder QR every iteration. Measured on a 110 000-point laser
-//! pose (paper formulation, 15 parameters), that QR took 63 % of the fit's time and the fit
-//! ran at 0.12 M points/s, far from the 5 M points/s per core the pipeline needs. The point
-//! fits are tall (10⁴–10⁵ rows) and small (4–15 columns) with condition numbers below ~10³,
+//! m × n Jacobian by pivoted Householder QR every iteration, which dominates a 110 000-point
+//! laser pose and leaves the fit far from the 5 M points a second per core the pipeline needs
+//! (docs/performance.md). The point fits are tall (10⁴–10⁵ rows) and small (4–15 columns) with condition numbers below ~10³,
 //! so accumulating JᵀJ and Jᵀr point by point (O(m·n²/2) flops, no m × n matrix in memory)
 //! and solving the n × n damped system by Cholesky loses nothing that matters: squaring a
 //! condition number of 10³ leaves f64 ten digits.

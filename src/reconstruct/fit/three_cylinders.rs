@@ -267,8 +267,8 @@ impl Problem<'_> {
             // Each point's gradient is a 6-vector in (hinge, direction): the points' weighted
             // outer products are summed in a fixed 6 × 6 array (21 products a point, no
             // indirection) and mapped to the parameters once, block = Gᵀ·M·G with G the
-            // axis derivatives. Against mapping every point's gradient first (9 indexed
-            // products, then the k × k block) it took a laser pose from 2.6 to 2.8 M points/s.
+            // axis derivatives: fewer indexed products a point than mapping every point's
+            // gradient to the parameters first (docs/performance.md).
             let k = active.len();
             assert!(k <= MAX_ACTIVE, "an axis depends on {k} parameters");
             let sums = normal_sums::<COST>(self.clouds[j], &self.tube(&a, j), self.loss[j]);

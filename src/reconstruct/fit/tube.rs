@@ -7,11 +7,10 @@
 //! four-lane vectors, `wide::f64x4`), four points at a time: one branch-free residual per
 //! lane (both sides of the hinges computed and one selected, and the rim's square root and
 //! division skipped where all four lanes lie between the hinges), the loss picked once per
-//! loop rather than per point, and per-lane sums folded together at the end. Measured on
-//! 100 000 points about one tube between its hinges (one thread, Cauchy loss, native build),
-//! the point-at-a-time loops this replaces took 11.7 ns a point through the normal equations
-//! and 5.6 ns through the cost; these take 5.9 and 1.8 ns. (Arrays of four `f64` with a loop
-//! per operation were tried first: the compiler kept them on the stack, 10.5 and 3 ns.)
+//! loop rather than per point, and per-lane sums folded together at the end: about twice as
+//! fast through the normal equations, and three times through the cost, as a point-at-a-time
+//! loop; `wide::f64x4` rather than arrays of four `f64`, which the compiler keeps on the stack
+//! (docs/performance.md has the figures).
 //!
 //! Each lane sums its own points, so the sums are added in a different order than one
 //! running sum would: the results differ from a point-at-a-time loop by rounding, and are
