@@ -186,7 +186,7 @@ fn pose_document(
                         }
                     })
                     .collect(),
-                diagnostics: fit.diagnostics.clone(),
+                diagnostics: Box::new(fit.diagnostics.clone()),
                 split: pose.split,
             }
         }

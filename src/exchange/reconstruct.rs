@@ -38,7 +38,7 @@ pub enum PoseDocument {
         /// None where the sweep gave the pose no angles.
         joint_deg: Option<PerPhalanx<f64>>,
         axes: Vec<AxisDocument>,
-        diagnostics: FitDiagnostics,
+        diagnostics: Box<FitDiagnostics>,
         split: Option<SplitSummary>,
     },
     Failed {

@@ -246,7 +246,7 @@ mod tests {
         };
         let whole = drive_study(&plan, Vec::new(), &MemorySink::new(), &fake).unwrap();
         let n = whole.records.len();
-        assert!(n % 4 == 0 && n >= 8 && n <= 24, "{n}");
+        assert!(n % 4 == 0 && (8..=24).contains(&n), "{n}");
         let report = whole.adaptive.as_ref().unwrap();
         assert_eq!(report.stopped_at_limit, !report.stable);
         // Resumed from a partial batch: the same records and the same decision.
