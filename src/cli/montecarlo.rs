@@ -341,7 +341,7 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
                     index: p.index,
                     values: p.values.iter().map(|(k, v)| (k.clone(), *v)).collect(),
                     dir: format!("grid/{:03}", p.index),
-                    error_deg: st.error_deg.clone(),
+                    error_deg: st.error_deg,
                 })
                 .collect(),
         };

@@ -263,11 +263,11 @@ fn table(
     )
 }
 
-/// Each pose the arguments name: its name and its cloud, or why it could not be read.
-fn inputs(
-    a: &Args,
-    instrument: Instrument,
-) -> Result<Vec<(String, Result<PoseCloud, String>)>, Failure> {
+/// A pose's name and its cloud, or why it could not be read.
+type Input = (String, Result<PoseCloud, String>);
+
+/// Each pose the arguments name.
+fn inputs(a: &Args, instrument: Instrument) -> Result<Vec<Input>, Failure> {
     let split_files = !(a.proximal.is_empty() && a.medial.is_empty() && a.distal.is_empty());
     let usage = |m: String| Failure::Input(anyhow::anyhow!(m));
     if split_files {
