@@ -20,4 +20,4 @@ pub mod score;
 pub mod study;
 mod vocabulary;
 
-pub use vocabulary::{PerPhalanx, PerSource, Phalanx, Source};
+pub use vocabulary::{PerPhalanx, PerSource, Phalanx, Scanner, Source};

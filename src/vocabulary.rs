@@ -30,12 +30,69 @@ pub enum Source {
 }
 
 impl Source {
-    /// The scanners: the sources whose angles come from point clouds.
-    pub const SCANNERS: [Source; 2] = [Source::Laser, Source::WhiteLight];
+    /// The scanners, as sources, in order.
+    pub const SCANNERS: [Source; 2] = [Scanner::Laser.source(), Scanner::WhiteLight.source()];
 
     /// Whether the source delivers point clouds.
     pub fn is_scanner(self) -> bool {
-        self != Source::Inclinometer
+        self.scanner().is_some()
+    }
+
+    /// The scanner this source is, if it is one.
+    pub fn scanner(self) -> Option<Scanner> {
+        Scanner::ALL.into_iter().find(|s| s.source() == self)
+    }
+}
+
+/// The two scanners: the sources whose angles come from point clouds (laser arm, white light).
+/// Their names are their sources' names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Scanner {
+    Laser,
+    WhiteLight,
+}
+
+impl Scanner {
+    /// Both scanners, in report order.
+    pub const ALL: [Scanner; 2] = [Scanner::Laser, Scanner::WhiteLight];
+
+    /// The source whose angles this scanner delivers.
+    pub const fn source(self) -> Source {
+        match self {
+            Scanner::Laser => Source::Laser,
+            Scanner::WhiteLight => Source::WhiteLight,
+        }
+    }
+
+    /// The name in files, on the command line and in reports (the source's name).
+    pub fn name(self) -> &'static str {
+        self.source().name()
+    }
+}
+
+impl From<Scanner> for Source {
+    fn from(s: Scanner) -> Source {
+        s.source()
+    }
+}
+
+impl std::fmt::Display for Scanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Scanner {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Scanner::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Scanner::ALL.iter().map(|v| v.name()).collect();
+                format!("expected a scanner: {}; found `{s}`", names.join(", "))
+            })
     }
 }
 

@@ -119,7 +119,7 @@ enum Command {
         scenario: PathBuf,
         /// laser or white_light.
         #[arg(long)]
-        instrument: String,
+        instrument: digitus::Scanner,
         /// Motor angle of the pose: one of the sweep's angles.
         #[arg(long = "motor-deg")]
         motor_deg: f64,
@@ -249,7 +249,7 @@ pub fn main() -> ExitCode {
             seed,
             ascii,
             out,
-        } => scan::run(&scenario, &instrument, motor_deg, seed, ascii, &out),
+        } => scan::run(&scenario, instrument, motor_deg, seed, ascii, &out),
         Command::Calibrate {
             scenario,
             target,

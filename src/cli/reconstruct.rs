@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
 
+use digitus::Scanner;
 use digitus::exchange::{
     AxisDocument, PlyCloud, PoseDocument, ReconstructDocument, read_ply, to_sorted_json_pretty,
 };
-use digitus::instrument::Instrument;
 use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, PoseReconstruction, View};
 use digitus::scenario::FitMethod;
 use digitus::{PerPhalanx, Phalanx};
@@ -26,7 +26,7 @@ pub(crate) struct Args {
     /// laser (a `label` per vertex: 0 proximal, 1 medial, 2 distal) or white_light (red,
     /// green, blue per vertex).
     #[arg(long)]
-    instrument: String,
+    instrument: Scanner,
     /// One PLY per pose.
     files: Vec<PathBuf>,
     /// Per-phalanx laser clouds instead: one of each per pose, repeated for several poses.
@@ -77,17 +77,14 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
         Some(_) => s.reconstruct.method = FitMethod::Paper,
         None => {}
     }
-    let instrument: Instrument = a
-        .instrument
-        .parse()
-        .map_err(|e: digitus::instrument::InstrumentError| Failure::Input(e.into()))?;
+    let instrument = a.instrument;
     let inputs = inputs(&a, instrument)?;
     let pipeline = Pipeline {
         finger: NominalFinger::from_scenario(&s),
         settings: (&s.reconstruct).into(),
         view: match instrument {
-            Instrument::Laser => View::Complete,
-            Instrument::WhiteLight => View::Partial,
+            Scanner::Laser => View::Complete,
+            Scanner::WhiteLight => View::Partial,
         },
         paints: &s.instruments.white_light.colours,
     };
@@ -200,12 +197,7 @@ type Row = (
 );
 
 /// The poses as a table, with the method, the instrument and the proximal reference pose.
-fn table(
-    method: FitMethod,
-    instrument: Instrument,
-    reference: Option<usize>,
-    rows: &[Row],
-) -> String {
+fn table(method: FitMethod, instrument: Scanner, reference: Option<usize>, rows: &[Row]) -> String {
     let mut t = Table::new();
     t.load_preset(UTF8_FULL_CONDENSED).set_header(vec![
         "pose",
@@ -267,11 +259,11 @@ fn table(
 type Input = (String, Result<PoseCloud, String>);
 
 /// Each pose the arguments name.
-fn inputs(a: &Args, instrument: Instrument) -> Result<Vec<Input>, Failure> {
+fn inputs(a: &Args, instrument: Scanner) -> Result<Vec<Input>, Failure> {
     let split_files = !(a.proximal.is_empty() && a.medial.is_empty() && a.distal.is_empty());
     let usage = |m: String| Failure::Input(anyhow::anyhow!(m));
     if split_files {
-        if instrument != Instrument::Laser {
+        if instrument != Scanner::Laser {
             return Err(usage(
                 "--proximal/--medial/--distal are per-phalanx laser clouds: use --instrument laser"
                     .into(),
@@ -317,8 +309,8 @@ fn inputs(a: &Args, instrument: Instrument) -> Result<Vec<Input>, Failure> {
             .iter()
             .map(|f| {
                 let cloud = match instrument {
-                    Instrument::Laser => labelled(f),
-                    Instrument::WhiteLight => coloured(f),
+                    Scanner::Laser => labelled(f),
+                    Scanner::WhiteLight => coloured(f),
                 };
                 (f.display().to_string(), cloud)
             })

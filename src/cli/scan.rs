@@ -1,9 +1,10 @@
 use std::path::Path;
 
+use digitus::Scanner;
 use digitus::exchange::{
     PlyCloud, PlyEncoding, ScanAxis, ScanTruth, pose_at, to_sorted_json_pretty, write_ply,
 };
-use digitus::instrument::{Instrument, InstrumentFrame, acquire_laser, acquire_white_light};
+use digitus::instrument::{InstrumentFrame, acquire_laser, acquire_white_light};
 use digitus::physics::{Mechanism, TruthPose};
 use digitus::reconstruct::PoseCloud;
 use digitus::{PerPhalanx, Phalanx};
@@ -12,16 +13,13 @@ use super::{Failure, write_atomic};
 
 pub(crate) fn run(
     path: &Path,
-    instrument: &str,
+    instrument: Scanner,
     motor_deg: f64,
     seed: Option<u64>,
     ascii: bool,
     out: &Path,
 ) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
-    let instrument: Instrument = instrument
-        .parse()
-        .map_err(|e: digitus::instrument::InstrumentError| Failure::Input(e.into()))?;
     let seed = seed.unwrap_or(s.seed);
     let angles = s.sweep.motor_angles_deg();
     let k = pose_at(&angles, motor_deg).ok_or_else(|| {
@@ -46,7 +44,7 @@ pub(crate) fn run(
         ]
     };
     let (cloud, frame, truth): (PlyCloud, InstrumentFrame, TruthPose) = match instrument {
-        Instrument::Laser => {
+        Scanner::Laser => {
             let run = acquire_laser(&s, seed, Some(&[k])).map_err(|e| Failure::Input(e.into()))?;
             let cloud = PlyCloud::of_pose(
                 &PoseCloud::Labelled(run.scans[0].clouds_mm()),
@@ -54,7 +52,7 @@ pub(crate) fn run(
             );
             (cloud, run.frame, run.truth.poses[k].clone())
         }
-        Instrument::WhiteLight => {
+        Scanner::WhiteLight => {
             let run =
                 acquire_white_light(&s, seed, Some(&[k])).map_err(|e| Failure::Input(e.into()))?;
             let scan = &run.scans[0];

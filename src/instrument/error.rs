@@ -1,8 +1,6 @@
 /// Failures of the instrument stage.
 #[derive(Debug, thiserror::Error)]
 pub enum InstrumentError {
-    #[error("unknown instrument `{0}`: expected `laser` or `white_light`")]
-    UnknownInstrument(String),
     #[error("{instrument}: {message}")]
     Placement {
         instrument: &'static str,

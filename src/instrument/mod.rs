@@ -24,30 +24,3 @@ pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
 pub use laser::{LaserScan, PointTruth, check_laser, scan_laser, scan_laser_points};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
 pub use white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
-
-/// Which instrument, by its scenario and command-line name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Instrument {
-    Laser,
-    WhiteLight,
-}
-
-impl Instrument {
-    pub fn name(self) -> &'static str {
-        match self {
-            Instrument::Laser => "laser",
-            Instrument::WhiteLight => "white_light",
-        }
-    }
-}
-
-impl std::str::FromStr for Instrument {
-    type Err = InstrumentError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "laser" => Ok(Instrument::Laser),
-            "white_light" => Ok(Instrument::WhiteLight),
-            other => Err(InstrumentError::UnknownInstrument(other.to_string())),
-        }
-    }
-}

@@ -30,13 +30,12 @@ pub use nominal::{NominalTruth, nominal_truth, truth_deg};
 
 use rayon::prelude::*;
 
-use crate::PerSource;
 use crate::exchange::{Geometry, to_sorted_json};
-use crate::instrument::Instrument;
 use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, View, estimate_angles};
 use crate::report::{RunScene, ScannerScene};
 use crate::scenario::Scenario;
 use crate::score::{RunReport, SourceSweep, inclinometer_sweep, report_from};
+use crate::{PerSource, Scanner};
 
 /// One run of a scenario: what it is seeded with, and what it uses instead of the defaults. Build it with
 /// [`Run::new`] and the setters, then ask for the [`report`](Run::report).
@@ -148,8 +147,8 @@ impl<'a> Run<'a> {
                 scanner(&a.white_light, &wl_pipeline),
             ),
             Some(ext) => (
-                external_scanner(s, &a.laser, Instrument::Laser, ext)?,
-                external_scanner(s, &a.white_light, Instrument::WhiteLight, ext)?,
+                external_scanner(s, &a.laser, Scanner::Laser, ext)?,
+                external_scanner(s, &a.white_light, Scanner::WhiteLight, ext)?,
             ),
         };
         let mount_truth = a.inclinometer.as_ref().map(|r| truth_deg(&r.sweep));
@@ -227,7 +226,7 @@ fn scanner(acquired: &ScannerRun, pipeline: &Pipeline<'_>) -> (SourceSweep, Fits
 }
 
 /// The nominal geometry handed to an external reconstructor.
-pub fn geometry(s: &Scenario, instrument: Instrument) -> Geometry {
+pub fn geometry(s: &Scenario, instrument: Scanner) -> Geometry {
     let f = NominalFinger::from_scenario(s);
     Geometry {
         instrument: instrument.name(),
@@ -242,7 +241,7 @@ pub fn geometry(s: &Scenario, instrument: Instrument) -> Geometry {
 fn external_scanner(
     s: &Scenario,
     acquired: &ScannerRun,
-    instrument: Instrument,
+    instrument: Scanner,
     ext: &ExternalReconstructor,
 ) -> Result<(SourceSweep, Fits), RunError> {
     let io = |e: std::io::Error| RunError::Reconstructor(e.to_string());

@@ -375,7 +375,9 @@ fn bad_instrument_settings_are_rejected_clearly() {
     };
     let e = scan("sonar", "0");
     assert!(
-        e.contains("unknown instrument `sonar`") && e.contains("laser"),
+        e.contains("'sonar'")
+            && e.contains("--instrument")
+            && e.contains("expected a scanner: laser, white_light"),
         "{e}"
     );
     let e = scan("laser", "17");
