@@ -7,6 +7,7 @@
 //! the difference (target ≤ 20 % of the run).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use digitus::report::rr;
 
 fn bench(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
@@ -22,13 +23,13 @@ fn bench(c: &mut Criterion) {
         let f = std::fs::File::create(tmp.path().join("recording.rrd")).unwrap();
         let (sink, handle) =
             digitus::report::rrd_writer(std::io::BufWriter::with_capacity(1 << 20, f)).unwrap();
-        let rec = rerun::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
+        let rec = rr::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
             .buffered()
             .unwrap();
         rec.set_log_time_enabled(false);
-        rec.set_sinks(vec![Box::new(sink) as Box<dyn rerun::sink::LogSink>]);
+        rec.set_sinks(vec![Box::new(sink) as Box<dyn rr::sink::LogSink>]);
         digitus::report::run_blueprint()
-            .send(&rec, rerun::blueprint::BlueprintActivation::default())
+            .send(&rec, rr::blueprint::BlueprintActivation::default())
             .unwrap();
         digitus::report::record_run(&rec, report, Some(scene)).unwrap();
         rec.flush_blocking().unwrap();

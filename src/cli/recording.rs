@@ -10,9 +10,10 @@ use std::sync::{Mutex, Once};
 use std::time::Duration;
 
 use anyhow::{Context, anyhow};
-use rerun::RecordingStream;
+use rr::RecordingStream;
 
 use super::Failure;
+use digitus::report::rr;
 
 #[derive(clap::Args, Clone, Debug, Default)]
 pub(crate) struct RecordingArgs {
@@ -160,28 +161,28 @@ impl Recording {
         args: &RecordingArgs,
         dir: &Path,
         name: &str,
-        blueprint: rerun::blueprint::Blueprint,
+        blueprint: rr::blueprint::Blueprint,
     ) -> Result<Option<Recording>, Failure> {
         let input = |e: anyhow::Error| Failure::Input(e);
         let other = |e: anyhow::Error| Failure::Other(e);
-        let mut viewer_sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
+        let mut viewer_sinks: Vec<Box<dyn rr::sink::LogSink>> = Vec::new();
         if let Some(url) = &args.connect {
-            let uri: rerun::external::re_uri::ProxyUri = url.parse().map_err(|e| {
+            let uri: rr::external::re_uri::ProxyUri = url.parse().map_err(|e| {
                 input(anyhow!(
                     "--connect {url}: expected a viewer's URL such as \
                      rerun+http://127.0.0.1:9876/proxy ({e})"
                 ))
             })?;
-            viewer_sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+            viewer_sinks.push(Box::new(rr::sink::GrpcSink::new(uri)));
         }
         if args.spawn {
-            let opts = rerun::SpawnOptions {
+            let opts = rr::SpawnOptions {
                 // The viewer listens on every interface unless told otherwise.
                 extra_args: vec!["--bind".into(), "127.0.0.1".into()],
                 wait_for_bind: true,
                 ..Default::default()
             };
-            let info = rerun::spawn(&opts).map_err(|e| {
+            let info = rr::spawn(&opts).map_err(|e| {
                 input(anyhow!(
                     "--spawn: could not start a rerun viewer from PATH ({e}); install one with \
                      `pip install rerun-sdk==0.36.3`"
@@ -190,11 +191,11 @@ impl Recording {
             let uri = format!("rerun+http://127.0.0.1:{}/proxy", info.port)
                 .parse()
                 .map_err(|e| other(anyhow!("viewer URL: {e}")))?;
-            viewer_sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+            viewer_sinks.push(Box::new(rr::sink::GrpcSink::new(uri)));
         }
-        let id = rerun::external::re_log_types::RecordingId::random();
-        let stream = |sinks: Vec<Box<dyn rerun::sink::LogSink>>| -> Result<_, Failure> {
-            let rec = rerun::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
+        let id = rr::external::re_log_types::RecordingId::random();
+        let stream = |sinks: Vec<Box<dyn rr::sink::LogSink>>| -> Result<_, Failure> {
+            let rec = rr::RecordingStreamBuilder::new(digitus::report::APPLICATION_ID)
                 .recording_id(id.clone())
                 .send_properties(true)
                 .recording_name(name)
@@ -206,7 +207,7 @@ impl Recording {
             rec.set_log_time_enabled(false);
             rec.set_sinks(sinks);
             blueprint
-                .send(&rec, rerun::blueprint::BlueprintActivation::default())
+                .send(&rec, rr::blueprint::BlueprintActivation::default())
                 .context("sending the blueprint")
                 .map_err(other)?;
             Ok(rec)

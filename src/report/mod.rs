@@ -8,6 +8,7 @@
 mod error;
 mod plots;
 mod recording;
+pub mod rr;
 mod rrd_writer;
 mod scene;
 

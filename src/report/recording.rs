@@ -25,9 +25,9 @@
 //! Never opens files or viewers: the caller hands a stream with its sinks set.
 
 use glam::{DQuat, DVec3};
-use rerun::RecordingStream;
 
 use super::error::ReportError;
+use super::rr::{self, RecordingStream};
 use super::scene::{RunScene, ScannerScene};
 use crate::physics::TruthSweep;
 use crate::reconstruct::{FittedAxis, PoseCloud};
@@ -49,8 +49,8 @@ pub fn motor_time(motor_deg: f64) -> i64 {
 
 /// The layout the viewer opens on: the 3-D scene beside the joint angles, their errors and the
 /// inclinometer-to-scanner spread (Fig. 11); the summary in a tab behind the scene.
-pub fn run_blueprint() -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{
+pub fn run_blueprint() -> rr::blueprint::Blueprint {
+    use rr::blueprint::{
         Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical,
     };
     Blueprint::new(Horizontal::new([
@@ -78,8 +78,8 @@ pub fn run_blueprint() -> rerun::blueprint::Blueprint {
 }
 
 /// The layout of a study: the per-trial figures and the summary.
-pub fn study_blueprint() -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, Horizontal, TextDocumentView, TimeSeriesView, Vertical};
+pub fn study_blueprint() -> rr::blueprint::Blueprint {
+    use rr::blueprint::{Blueprint, Horizontal, TextDocumentView, TimeSeriesView, Vertical};
     Blueprint::new(Horizontal::new([
         Vertical::new([
             TimeSeriesView::new("sweep RMS error per trial (°)")
@@ -99,38 +99,38 @@ pub fn study_blueprint() -> rerun::blueprint::Blueprint {
 
 /// The class colours: the white light's paints (proximal, medial, distal, others).
 fn log_world(rec: &RecordingStream, paints: &[[u8; 3]]) -> Result<(), ReportError> {
-    rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())
+    rec.log_static("world", &rr::ViewCoordinates::RIGHT_HAND_Y_UP())
         .map_err(err)?;
-    let classes: Vec<rerun::datatypes::ClassDescriptionMapElem> = (0..paints.len().max(3))
+    let classes: Vec<rr::datatypes::ClassDescriptionMapElem> = (0..paints.len().max(3))
         .map(|k| {
             let label = match Phalanx::ALL.get(k) {
                 Some(p) => p.to_string(),
                 None => format!("other paint {}", k - 2),
             };
             let c = paints.get(k).copied().unwrap_or([200, 200, 200]);
-            (k as u16, label.as_str(), rerun::datatypes::Rgba32::from(c)).into()
+            (k as u16, label.as_str(), rr::datatypes::Rgba32::from(c)).into()
         })
         .collect();
-    rec.log_static("world", &rerun::AnnotationContext::new(classes))
+    rec.log_static("world", &rr::AnnotationContext::new(classes))
         .map_err(err)
 }
 
-fn quat_z_to(dir: DVec3) -> rerun::Quaternion {
+fn quat_z_to(dir: DVec3) -> rr::Quaternion {
     let q = DQuat::from_rotation_arc(DVec3::Z, dir.normalize());
-    rerun::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32])
+    rr::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32])
 }
 
 /// Cylinders from (start, end, radius) in mm, classed by phalanx.
 fn cylinders(
     c: &[([f64; 3], [f64; 3], f64)],
-    fill: rerun::components::FillMode,
-) -> Vec<rerun::Cylinders3D> {
+    fill: rr::components::FillMode,
+) -> Vec<rr::Cylinders3D> {
     c.iter()
         .enumerate()
         .map(|(j, (a, b, r))| {
             let (a, b) = (DVec3::from_array(*a), DVec3::from_array(*b));
             let mid = (a + b) * 0.5;
-            rerun::Cylinders3D::from_lengths_and_radii([(b - a).length() as f32], [*r as f32])
+            rr::Cylinders3D::from_lengths_and_radii([(b - a).length() as f32], [*r as f32])
                 .with_centers([[mid.x as f32, mid.y as f32, mid.z as f32]])
                 .with_quaternions([quat_z_to(b - a)])
                 .with_class_ids([j as u16])
@@ -157,17 +157,17 @@ fn fit_segments(f: &[FittedAxis; 3]) -> [([f64; 3], [f64; 3], f64); 3] {
     f.each_ref().map(|a| (a.start_mm, a.end_mm, a.radius_mm))
 }
 
-fn strip(points: &[[f64; 3]]) -> rerun::LineStrips3D {
+fn strip(points: &[[f64; 3]]) -> rr::LineStrips3D {
     let p: Vec<[f32; 3]> = points.iter().map(|p| p.map(|x| x as f32)).collect();
-    rerun::LineStrips3D::new([p])
+    rr::LineStrips3D::new([p])
 }
 
-fn placement(s: &ScannerScene) -> rerun::Transform3D {
+fn placement(s: &ScannerScene) -> rr::Transform3D {
     let q = s.frame.rotation;
     let o = s.frame.origin;
-    rerun::Transform3D::from_translation_rotation(
+    rr::Transform3D::from_translation_rotation(
         [o.x as f32, o.y as f32, o.z as f32],
-        rerun::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32]),
+        rr::Quaternion::from_xyzw([q.x as f32, q.y as f32, q.z as f32, q.w as f32]),
     )
 }
 
@@ -192,11 +192,11 @@ fn classes(c: &PoseCloud, paints: &[[u8; 3]]) -> Vec<u16> {
 /// Points as a `Points3D:positions` batch, built straight from a flat f32 buffer. rerun's
 /// generated serialiser goes element by element through options and iterator adaptors: on
 /// paper.toml's 1.3 million laser points it took 100 of the recording's 120 ms.
-fn positions(points: &[[f64; 3]]) -> Result<rerun::SerializedComponentBatch, ReportError> {
-    use rerun::Loggable as _;
-    use rerun::external::arrow::array::{FixedSizeListArray, Float32Array};
-    use rerun::external::arrow::datatypes::DataType;
-    let DataType::FixedSizeList(field, 3) = rerun::components::Position3D::arrow_datatype() else {
+fn positions(points: &[[f64; 3]]) -> Result<rr::SerializedComponentBatch, ReportError> {
+    use rr::Loggable as _;
+    use rr::external::arrow::array::{FixedSizeListArray, Float32Array};
+    use rr::external::arrow::datatypes::DataType;
+    let DataType::FixedSizeList(field, 3) = rr::components::Position3D::arrow_datatype() else {
         return Err(err("Position3D is not a list of three floats"));
     };
     let flat: Vec<f32> = points.iter().flatten().map(|&x| x as f32).collect();
@@ -207,9 +207,9 @@ fn positions(points: &[[f64; 3]]) -> Result<rerun::SerializedComponentBatch, Rep
         None,
     )
     .map_err(err)?;
-    Ok(rerun::SerializedComponentBatch::new(
+    Ok(rr::SerializedComponentBatch::new(
         std::sync::Arc::new(array),
-        rerun::Points3D::descriptor_positions(),
+        rr::Points3D::descriptor_positions(),
     ))
 }
 
@@ -220,14 +220,14 @@ fn send_row(
     entity: String,
     k: usize,
     motor_deg: f64,
-    points: rerun::Points3D,
+    points: rr::Points3D,
 ) -> Result<(), ReportError> {
     let times = [
-        rerun::log::TimeColumn::new_sequence("pose", [k as i64]),
-        rerun::log::TimeColumn::new_sequence("motor_deg", [motor_time(motor_deg)]),
+        rr::log::TimeColumn::new_sequence("pose", [k as i64]),
+        rr::log::TimeColumn::new_sequence("motor_deg", [motor_time(motor_deg)]),
     ];
-    let columns: Vec<rerun::SerializedComponentColumn> =
-        rerun::AsComponents::as_serialized_batches(&points)
+    let columns: Vec<rr::SerializedComponentColumn> =
+        rr::AsComponents::as_serialized_batches(&points)
             .into_iter()
             .map(|b| {
                 let n = b.array.len();
@@ -265,7 +265,7 @@ fn log_scanner(
             // million points of a laser sweep.
             Some(PoseCloud::Labelled(parts)) => {
                 for (j, part) in parts.iter().enumerate() {
-                    let mut points = rerun::Points3D::update_fields()
+                    let mut points = rr::Points3D::update_fields()
                         .with_class_ids([j as u16])
                         .with_radii([0.15f32]);
                     points.positions = Some(positions(part)?);
@@ -279,7 +279,7 @@ fn log_scanner(
                 }
             }
             Some(c @ PoseCloud::Coloured { points: p, .. }) => {
-                let mut points = rerun::Points3D::update_fields()
+                let mut points = rr::Points3D::update_fields()
                     .with_class_ids(classes(c, &scene.paints))
                     .with_radii([0.15f32]);
                 points.positions = Some(positions(p)?);
@@ -298,7 +298,7 @@ fn log_scanner(
             Some(f) => {
                 let seg = fit_segments(f);
                 // Wireframes, so the points on the surface stay in sight.
-                for (j, c) in cylinders(&seg, rerun::components::FillMode::DenseWireframe)
+                for (j, c) in cylinders(&seg, rr::components::FillMode::DenseWireframe)
                     .iter()
                     .enumerate()
                 {
@@ -313,7 +313,7 @@ fn log_scanner(
                 // No fit at this pose: clear the last pose's cylinders so the view does not
                 // show a stale fit.
                 for p in Phalanx::ALL {
-                    rec.log(format!("world/fit/{name}/{p}"), &rerun::Clear::flat())
+                    rec.log(format!("world/fit/{name}/{p}"), &rr::Clear::flat())
                         .map_err(err)?;
                 }
             }
@@ -327,7 +327,7 @@ fn log_truth_cylinders(
     name: &str,
     seg: &[([f64; 3], [f64; 3], f64); 3],
 ) -> Result<(), ReportError> {
-    for (j, c) in cylinders(seg, rerun::components::FillMode::MajorWireframe)
+    for (j, c) in cylinders(seg, rr::components::FillMode::MajorWireframe)
         .iter()
         .enumerate()
     {
@@ -437,14 +437,14 @@ pub fn record_run(
             for kind in ["angles", "truth", "error"] {
                 rec.log_static(
                     format!("{kind}/{source}/{p}"),
-                    &rerun::SeriesLines::new().with_names([format!("{kind} {source} {p}")]),
+                    &rr::SeriesLines::new().with_names([format!("{kind} {source} {p}")]),
                 )
                 .map_err(err)?;
             }
             if source == Source::ALL[0] {
                 rec.log_static(
                     format!("std_dev/{p}"),
-                    &rerun::SeriesLines::new().with_names([format!("std dev {p}")]),
+                    &rr::SeriesLines::new().with_names([format!("std dev {p}")]),
                 )
                 .map_err(err)?;
             }
@@ -459,7 +459,7 @@ pub fn record_run(
                 series.push(("error", s.error_deg.map(|m| m[p])));
                 for (kind, v) in series {
                     if let Some(v) = v {
-                        rec.log(format!("{kind}/{source}/{p}"), &rerun::Scalars::single(v))
+                        rec.log(format!("{kind}/{source}/{p}"), &rr::Scalars::single(v))
                             .map_err(err)?;
                     }
                 }
@@ -467,22 +467,22 @@ pub fn record_run(
             if let Some(f) = &s.failure {
                 rec.log(
                     "failures",
-                    &rerun::TextLog::new(format!("{source}, pose {k} ({} °): {f}", pose.motor_deg))
-                        .with_level(rerun::TextLogLevel::WARN),
+                    &rr::TextLog::new(format!("{source}, pose {k} ({} °): {f}", pose.motor_deg))
+                        .with_level(rr::TextLogLevel::WARN),
                 )
                 .map_err(err)?;
             }
         }
         for (p, v) in pose.std_dev_deg.iter() {
             if let Some(v) = *v {
-                rec.log(format!("std_dev/{p}"), &rerun::Scalars::single(v))
+                rec.log(format!("std_dev/{p}"), &rr::Scalars::single(v))
                     .map_err(err)?;
             }
         }
     }
     rec.log_static(
         "summary",
-        &rerun::TextDocument::from_markdown(run_summary_markdown(report)),
+        &rr::TextDocument::from_markdown(run_summary_markdown(report)),
     )
     .map_err(err)
 }
@@ -495,8 +495,8 @@ pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), Report
         return rec
             .log(
                 "failures",
-                &rerun::TextLog::new(format!("trial {}: {f}", r.trial))
-                    .with_level(rerun::TextLogLevel::WARN),
+                &rr::TextLog::new(format!("trial {}: {f}", r.trial))
+                    .with_level(rr::TextLogLevel::WARN),
             )
             .map_err(err);
     }
@@ -505,7 +505,7 @@ pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), Report
             if let Some(v) = r.sweep_rms_deg(source, p) {
                 rec.log(
                     format!("trial/rms_error/{source}/{p}"),
-                    &rerun::Scalars::single(v),
+                    &rr::Scalars::single(v),
                 )
                 .map_err(err)?;
             }
@@ -517,7 +517,7 @@ pub fn record_trial(rec: &RecordingStream, r: &TrialRecord) -> Result<(), Report
             ("std_dev_peak", r.std_dev_peak_deg[p]),
         ] {
             if let Some(v) = v {
-                rec.log(format!("trial/{kind}/{p}"), &rerun::Scalars::single(v))
+                rec.log(format!("trial/{kind}/{p}"), &rr::Scalars::single(v))
                     .map_err(err)?;
             }
         }
@@ -547,6 +547,6 @@ pub fn record_study_summary(rec: &RecordingStream, s: &StudySummary) -> Result<(
             c.proximal, c.medial, c.distal
         ));
     }
-    rec.log_static("summary", &rerun::TextDocument::from_markdown(md))
+    rec.log_static("summary", &rr::TextDocument::from_markdown(md))
         .map_err(err)
 }

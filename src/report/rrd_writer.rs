@@ -15,10 +15,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use re_log_encoding::{Encoder, EncodingOptions};
-use rerun::log::LogMsg;
-use rerun::sink::{LogSink, SinkFlushError};
 
 use super::error::ReportError;
+use super::rr::log::LogMsg;
+use super::rr::sink::{LogSink, SinkFlushError};
 
 struct Shared<W: Write> {
     encoder: Option<Encoder<W>>,

@@ -8,9 +8,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use crate::common::{digitus, quick_with, succeeds};
+use digitus::report::rr;
 use re_log_encoding::DecoderApp;
-use rerun::external::re_log_types::{LogMsg, StoreKind};
-use rerun::log::Chunk;
+use rr::external::re_log_types::{LogMsg, StoreKind};
+use rr::log::Chunk;
 use serde_json::Value;
 
 /// What a recording holds, decoded.
@@ -39,9 +40,9 @@ fn decode(path: &Path, timeline: &'static str) -> Decoded {
         blueprint_messages: 0,
         has_footer: false,
     };
-    let scalars = rerun::Scalars::descriptor_scalars().component;
-    let text = rerun::TextDocument::descriptor_text().component;
-    let positions = rerun::Points3D::descriptor_positions().component;
+    let scalars = rr::Scalars::descriptor_scalars().component;
+    let text = rr::TextDocument::descriptor_text().component;
+    let positions = rr::Points3D::descriptor_positions().component;
     for msg in &mut it {
         let msg = msg.unwrap_or_else(|e| panic!("{}: undecodable: {e}", path.display()));
         let LogMsg::ArrowMsg(store, arrow) = msg else {
@@ -57,11 +58,11 @@ fn decode(path: &Path, timeline: &'static str) -> Decoded {
         d.entities.insert(entity.clone());
         let times: Option<Vec<i64>> = chunk
             .timelines()
-            .get(&rerun::TimelineName::from(timeline))
+            .get(&rr::TimelineName::from(timeline))
             .map(|t| t.times_raw().to_vec());
         if let Some(times) = &times {
             let values: Vec<Vec<f64>> = chunk
-                .iter_component::<rerun::components::Scalar>(scalars)
+                .iter_component::<rr::components::Scalar>(scalars)
                 .map(|batch| batch.iter().map(|s| s.0.0).collect())
                 .collect();
             for (t, v) in times.iter().zip(&values) {
@@ -72,13 +73,13 @@ fn decode(path: &Path, timeline: &'static str) -> Decoded {
             if entity.starts_with("world/scan/laser/") {
                 for (t, batch) in times
                     .iter()
-                    .zip(chunk.iter_component::<rerun::components::Position3D>(positions))
+                    .zip(chunk.iter_component::<rr::components::Position3D>(positions))
                 {
                     *d.laser_points.entry(*t).or_default() += batch.len();
                 }
             }
         }
-        for batch in chunk.iter_component::<rerun::components::Text>(text) {
+        for batch in chunk.iter_component::<rr::components::Text>(text) {
             if let Some(t) = batch.first() {
                 d.texts.insert(entity.clone(), t.as_str().to_string());
             }

@@ -1,4 +1,5 @@
-//! Project chores: `cargo xtask ci` (format check, clippy, tests) and `cargo xtask bench`.
+//! Project chores: `cargo xtask ci` (what CI runs: `.ci/run`, the one definition of the CI steps)
+//! and `cargo xtask bench`.
 
 use std::process::Command;
 
@@ -20,17 +21,16 @@ fn main() -> Result<()> {
     let task = std::env::args().nth(1).unwrap_or_default();
     match task.as_str() {
         "ci" => {
-            cargo(&["fmt", "--all", "--", "--check"])?;
-            cargo(&[
-                "clippy",
-                "--release",
-                "--workspace",
-                "--all-targets",
-                "--",
-                "-D",
-                "warnings",
-            ])?;
-            cargo(&["test", "--release", "--workspace"])?;
+            let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .parent()
+                .context("xtask sits inside the workspace")?;
+            let status = Command::new("bash")
+                .arg(root.join(".ci/run"))
+                .status()
+                .context("running .ci/run")?;
+            if !status.success() {
+                bail!(".ci/run failed ({status})");
+            }
         }
         "test" => cargo(&["test", "--release", "--workspace"])?,
         "bench" => cargo(&[
