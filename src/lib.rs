@@ -8,6 +8,7 @@
 //! The library never prints; the `digitus` binary (`src/main.rs`, `src/cli/`) does.
 
 pub mod exchange;
+pub mod input;
 pub mod instrument;
 pub mod paper;
 pub mod physics;

@@ -16,7 +16,7 @@ pub(crate) fn run(
     write: bool,
 ) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
-    let text = std::fs::read_to_string(target)
+    let text = digitus::input::read_text(target, digitus::input::TABLE)
         .with_context(|| format!("{}: cannot read", target.display()))
         .map_err(Failure::Input)?;
     let curves = TargetCurves::from_csv(&text, &target.display().to_string())
@@ -30,7 +30,7 @@ pub(crate) fn run(
             report.max_deg[p.index()]
         );
     }
-    let original = std::fs::read_to_string(path)
+    let original = digitus::input::read_text(path, digitus::input::SCENARIO)
         .with_context(|| format!("{}: cannot read", path.display()))
         .map_err(Failure::Input)?;
     let fitted = digitus::scenario::rewrite(&original, &report.scenario)

@@ -32,6 +32,7 @@ fn input(e: impl Into<anyhow::Error>) -> Failure {
 }
 
 pub(crate) fn dataset(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), Failure> {
+    let _lock = super::output::lock_folder(out).map_err(input)?;
     let s = digitus::scenario::load_file(path)?;
     let seed = seed.unwrap_or(s.seed);
     let motor = s.sweep.motor_angles_deg();
@@ -120,8 +121,8 @@ pub(crate) fn dataset(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), 
     Ok(())
 }
 
-fn read(path: &Path) -> Result<Vec<u8>, Failure> {
-    std::fs::read(path)
+fn read(path: &Path, limit: digitus::input::Limit) -> Result<Vec<u8>, Failure> {
+    digitus::input::read(path, limit)
         .with_context(|| format!("{}: cannot read", path.display()))
         .map_err(input)
 }
@@ -133,18 +134,26 @@ pub(crate) fn score(
     recording: &super::recording::RecordingArgs,
 ) -> Result<(), Failure> {
     let truth_path = dir.join("truth").join("truth.json");
-    let truth = DatasetTruth::read(&read(&truth_path)?, &truth_path.display().to_string())
-        .map_err(input)?;
+    let truth = DatasetTruth::read(
+        &read(&truth_path, digitus::input::DOCUMENT)?,
+        &truth_path.display().to_string(),
+    )
+    .map_err(input)?;
     let s = &truth.scenario;
     let motor = &truth.motor_deg;
     let file = estimates.display().to_string();
-    let est = read_estimates(&read(estimates)?, &file, motor).map_err(input)?;
+    let est =
+        read_estimates(&read(estimates, digitus::input::DOCUMENT)?, &file, motor).map_err(input)?;
     for p in &est.problems {
         eprintln!("warning: {p}");
     }
     let csv_path = dir.join("inclinometer.csv");
-    let readings = read_inclinometer_csv(&read(&csv_path)?, &csv_path.display().to_string(), motor)
-        .map_err(input)?;
+    let readings = read_inclinometer_csv(
+        &read(&csv_path, digitus::input::TABLE)?,
+        &csv_path.display().to_string(),
+        motor,
+    )
+    .map_err(input)?;
     let sweep =
         |r: &[Result<digitus::reconstruct::PoseEstimate, String>], t: &[[f64; 3]]| SourceSweep {
             angles: estimate_angles(r),
@@ -169,6 +178,7 @@ pub(crate) fn score(
     report.estimates = Some(format!("estimates: {file}"));
     report.estimate_problems = est.problems;
     let out = out.unwrap_or_else(|| dir.join("score"));
+    let _lock = super::output::lock_folder(&out).map_err(input)?;
     // No clouds or fits here: the recording holds the numbers and the summary.
     let rec = super::recording::Recording::start(
         recording,
@@ -178,5 +188,5 @@ pub(crate) fn score(
     )?;
     super::run::write_outputs(&report, &out)?;
     super::run::print_recording(super::run::log_recording(rec, &report, None)?);
-    Ok(())
+    super::run::some_failed(&report)
 }

@@ -94,6 +94,11 @@ pub(crate) fn run(
     threads: Option<usize>,
     reconstructor: Option<&str>,
 ) -> Result<(), Failure> {
+    super::check_threads(threads)?;
+    // Refused before the gates run, not after.
+    if let Some(p) = junit_path {
+        super::output::check_target(p).map_err(Failure::Input)?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

@@ -13,6 +13,7 @@ mod calibrate;
 mod dataset;
 mod gate;
 mod montecarlo;
+mod output;
 mod reconstruct;
 mod recording;
 mod run;
@@ -21,6 +22,8 @@ mod truth;
 mod validate;
 
 use std::path::PathBuf;
+
+pub(crate) use output::write_atomic;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -180,13 +183,29 @@ pub(crate) fn external(
 ) -> Result<Option<digitus::run::ExternalReconstructor>, Failure> {
     command
         .map(|c| {
-            digitus::run::ExternalReconstructor::parse(
-                c,
-                std::time::Duration::from_secs_f64(s.reconstruct.external_timeout_s),
-            )
-            .map_err(|e| Failure::Input(anyhow::anyhow!("--reconstructor: {e}")))
+            // validate bounds the timeout, so the conversion holds for any loaded scenario.
+            let timeout = std::time::Duration::try_from_secs_f64(s.reconstruct.external_timeout_s)
+                .map_err(|e| {
+                    Failure::Input(anyhow::anyhow!("reconstruct.external_timeout_s: {e}"))
+                })?;
+            digitus::run::ExternalReconstructor::parse(c, timeout)
+                .map_err(|e| Failure::Input(anyhow::anyhow!("--reconstructor: {e}")))
         })
         .transpose()
+}
+
+/// The most worker threads a command takes: far more than any machine digitus runs on has
+/// cores, and few enough that their stacks (2 MiB each) fit in memory.
+const MAX_THREADS: usize = 1024;
+
+/// `--threads N`: 1 to [`MAX_THREADS`].
+pub(crate) fn check_threads(threads: Option<usize>) -> Result<(), Failure> {
+    match threads {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => Err(Failure::Input(anyhow::anyhow!(
+            "--threads: expected 1 to {MAX_THREADS}, found {n}"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 pub(crate) fn write_stdout(args: std::fmt::Arguments<'_>) {
@@ -271,25 +290,4 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
-}
-
-/// Writes `contents` to `path` atomically: a temporary file beside it, then a rename.
-pub(crate) fn write_atomic(path: &std::path::Path, contents: &[u8]) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        path.file_name().and_then(|n| n.to_str()).unwrap_or("out"),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
-    if let Err(e) = std::fs::rename(&tmp, path) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()));
-    }
-    Ok(())
 }

@@ -137,9 +137,10 @@ fn study(
             trials.display()
         )));
     }
+    let mut prior = read_records(&trials).map_err(study_error)?;
+    belong(&prior, s, &trials)?;
     let json = serde_json::to_vec_pretty(&header).map_err(other)?;
     write_atomic(&header_path(dir), &json).map_err(other)?;
-    let mut prior = read_records(&trials).map_err(study_error)?;
     prior.sort_by_key(|r| r.trial);
     prior.dedup_by_key(|r| r.trial);
     if let StudyMode::Fixed { trials } = plan.mode {
@@ -199,7 +200,31 @@ fn study(
     Ok(summary)
 }
 
+/// Refuses records that are not this study's: each trial's seed must be the one the scenario's
+/// seed gives its index, and each source must have one entry per pose of the sweep.
+fn belong(records: &[TrialRecord], s: &Scenario, file: &Path) -> Result<(), Failure> {
+    let poses = s.sweep.motor_angles_deg().len();
+    for r in records {
+        let seed_ok = r.seed == digitus::study::trial_seed(s.seed, r.trial);
+        let shape_ok = r.failure.is_some() || r.error_deg.values().all(|v| v.len() == poses);
+        if !(seed_ok && shape_ok) {
+            return Err(input(anyhow!(
+                "{}: trial {} is not a trial of this study ({}); refusing to go on from it",
+                file.display(),
+                r.trial,
+                if seed_ok {
+                    format!("expected {poses} poses per source")
+                } else {
+                    "its seed is not the one the scenario's seed gives it".to_string()
+                }
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Failure> {
+    super::check_threads(threads)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
@@ -279,9 +304,10 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
         }
     } else {
         let trials = a.trials.unwrap_or(mc.trials);
-        if trials < 2 {
+        let most = digitus::scenario::MAX_TRIALS;
+        if !(2..=most).contains(&trials) {
             return Err(input(anyhow!(
-                "--trials: expected at least 2, found {trials}"
+                "--trials: expected 2 to {most}, found {trials}"
             )));
         }
         StudyMode::Fixed { trials }
@@ -297,8 +323,9 @@ pub(crate) fn run(a: MonteCarloArgs) -> Result<(), Failure> {
     }
     let dir = a
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&s.name).join("montecarlo"));
+        .unwrap_or_else(|| super::output::default_out(&s.name).join("montecarlo"));
     let pool = pool(a.threads)?;
+    let _lock = super::output::lock_folder(&dir).map_err(input)?;
     let grid = grid_points(&s);
     let external = super::external(a.reconstructor.as_deref(), &s)?;
     pool.install(|| {
@@ -388,22 +415,26 @@ struct SensitivityPoint {
 
 /// `digitus merge DIR… --out DIR`: the shards' trials as one study.
 pub(crate) fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    let _lock = super::output::lock_folder(out).map_err(input)?;
     let mut header: Option<StudyHeader> = None;
     let mut shards = Vec::new();
     for d in dirs {
         let h = read_header(d).map_err(study_error)?;
-        if let Some(first) = &header {
-            if !first.same_study(&h) {
-                return Err(input(anyhow!(
-                    "{}: a study of another scenario or mode than {}",
-                    header_path(d).display(),
-                    header_path(&dirs[0]).display()
-                )));
-            }
-        } else {
+        if let Some(first) = &header
+            && !first.same_study(&h)
+        {
+            return Err(input(anyhow!(
+                "{}: a study of another scenario or mode than {}",
+                header_path(d).display(),
+                header_path(&dirs[0]).display()
+            )));
+        }
+        let records = read_records(&trials_path(d)).map_err(study_error)?;
+        belong(&records, &h.scenario, &trials_path(d))?;
+        shards.push(records);
+        if header.is_none() {
             header = Some(h);
         }
-        shards.push(read_records(&trials_path(d)).map_err(study_error)?);
     }
     let Some(mut header) = header else {
         return Err(input(anyhow!("merge: expected at least one study folder")));

@@ -45,7 +45,8 @@ pub(crate) struct Args {
 }
 
 fn read(path: &Path) -> Result<PlyCloud, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let bytes = digitus::input::read(path, digitus::input::PLY)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     read_ply(&bytes, &path.display().to_string()).map_err(|e| e.to_string())
 }
 

@@ -100,6 +100,10 @@ impl Active {
 /// The recording being written, for the Ctrl-C handler.
 static ACTIVE: Mutex<Option<Active>> = Mutex::new(None);
 static HANDLER: Once = Once::new();
+/// Held while a recording is being finished, by the command or by the Ctrl-C handler: an
+/// interrupt during the command's own final flush waits for it to end (footer and rename)
+/// instead of exiting half-way.
+static FINISHING: Mutex<()> = Mutex::new(());
 
 fn install_handler() {
     HANDLER.call_once(|| {
@@ -117,6 +121,7 @@ fn install_handler() {
 /// Finishes the active recording, if there is one, saying so on stderr after `why`; whether
 /// there was one.
 fn finish_active(why: &str) -> bool {
+    let _finishing = FINISHING.lock();
     let Some(a) = ACTIVE.lock().ok().and_then(|mut a| a.take()) else {
         return false;
     };
@@ -218,9 +223,16 @@ impl Recording {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("creating {}", dir.display()))
                 .map_err(other)?;
-            let partial = dir.join(".recording.rrd.partial");
-            let f = std::fs::File::create(&partial)
-                .with_context(|| format!("writing {}", partial.display()))
+            let path = dir.join("recording.rrd");
+            super::output::check_target(&path).map_err(other)?;
+            // Created exclusively under a random name, kept (not removed on drop): it is
+            // renamed to recording.rrd once its footer is written.
+            let (f, partial) = super::output::temporary_beside(&path, ".partial")
+                .map_err(other)?
+                .into_parts();
+            let partial = partial
+                .keep()
+                .with_context(|| format!("keeping {}", dir.display()))
                 .map_err(other)?;
             let (sink, handle) =
                 digitus::report::rrd_writer(std::io::BufWriter::with_capacity(1 << 20, f))
@@ -248,6 +260,7 @@ impl Recording {
 
     /// Ends the recording: the footer written, the file in place. Returns its path.
     pub(crate) fn finish(self) -> Result<Option<PathBuf>, Failure> {
+        let _finishing = FINISHING.lock();
         drop(self.streams);
         let active = ACTIVE
             .lock()

@@ -60,7 +60,8 @@ pub(crate) fn run(
 ) -> Result<(), Failure> {
     let s = digitus::scenario::load_file(path)?;
     let seed = seed.unwrap_or(s.seed);
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.name));
+    let dir = out.unwrap_or_else(|| super::output::default_out(&s.name));
+    let _lock = super::output::lock_folder(&dir).map_err(Failure::Input)?;
     let external = super::external(reconstructor, &s)?;
     let rec = Recording::start(
         recording,
@@ -82,7 +83,18 @@ pub(crate) fn run(
     );
     written?;
     print_recording(recorded?);
-    Ok(())
+    some_failed(&report)
+}
+
+/// Exit 1 once everything is written if any pose of any source failed (all of them included):
+/// the report says which and why.
+pub(crate) fn some_failed(report: &RunReport) -> Result<(), Failure> {
+    match report.summary.failed_poses {
+        0 => Ok(()),
+        n => Err(Failure::Other(anyhow::anyhow!(
+            "{n} pose measurement(s) failed; report.json says which and why, the others are scored"
+        ))),
+    }
 }
 
 /// Logs the run into its recording and finishes it; the file's path, if one was written.

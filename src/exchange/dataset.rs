@@ -92,11 +92,55 @@ pub struct DatasetTruth {
 
 impl DatasetTruth {
     /// Reads `truth/truth.json`; `file` names it in errors.
+    /// The truth is checked against itself: its scenario must be valid, its motor angles
+    /// those of the scenario's sweep, and every angle list one finite row per pose.
     pub fn read(bytes: &[u8], file: &str) -> Result<DatasetTruth, ExchangeError> {
-        serde_json::from_slice(bytes).map_err(|e| ExchangeError::Document {
+        let doc = |message: String| ExchangeError::Document {
             file: file.to_string(),
-            message: format!("expected a digitus dataset truth: {e}"),
-        })
+            message,
+        };
+        let t: DatasetTruth = serde_json::from_slice(bytes)
+            .map_err(|e| doc(format!("expected a digitus dataset truth: {e}")))?;
+        if let Some((key, why)) = crate::scenario::validate(&t.scenario).into_iter().next() {
+            return Err(doc(format!("scenario.{key}: {why}")));
+        }
+        let sweep = t.scenario.sweep.motor_angles_deg();
+        let same_sweep = sweep.len() == t.motor_deg.len()
+            && sweep
+                .iter()
+                .zip(&t.motor_deg)
+                .all(|(a, b)| (a - b).abs() < super::MOTOR_DEG_TOLERANCE);
+        if !same_sweep {
+            return Err(doc(format!(
+                "motor_deg: expected the {} motor angles of the scenario's sweep, found {} that differ",
+                sweep.len(),
+                t.motor_deg.len()
+            )));
+        }
+        let n = t.motor_deg.len();
+        let mut lists: Vec<(String, &Vec<[f64; 3]>)> = vec![
+            ("laser_joint_deg".into(), &t.laser_joint_deg),
+            ("white_light_joint_deg".into(), &t.white_light_joint_deg),
+            ("nominal_joint_deg".into(), &t.nominal_joint_deg),
+        ];
+        for (p, v) in Phalanx::ALL.iter().zip(&t.inclinometer_joint_deg) {
+            lists.push((format!("inclinometer_joint_deg ({p} mounting)"), v));
+        }
+        for (key, rows) in lists {
+            if rows.len() != n {
+                return Err(doc(format!(
+                    "{key}: expected {n} rows, one per pose of the sweep, found {}",
+                    rows.len()
+                )));
+            }
+            if let Some(k) = rows.iter().position(|r| r.iter().any(|x| !x.is_finite())) {
+                return Err(doc(format!(
+                    "{key}[{k}]: expected finite angles, found {:?}",
+                    rows[k]
+                )));
+            }
+        }
+        Ok(t)
     }
 }
 
@@ -243,6 +287,7 @@ pub fn read_inclinometer_csv(
 ) -> Result<PerPhalanx<Vec<Option<f64>>>, ExchangeError> {
     let mut r = csv::Reader::from_reader(bytes);
     let mut out = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
+    let mut row_of = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
     for (i, rec) in r.records().enumerate() {
         let row = i + 2;
         let rec = rec.map_err(|e| ExchangeError::Document {
@@ -265,9 +310,27 @@ pub fn read_inclinometer_csv(
             .get(1)
             .and_then(|v| v.parse().ok())
             .ok_or_else(|| bad("a mounting: proximal, medial or distal"))?;
+        if rec.len() != INCLINOMETER_COLUMNS.len() {
+            return Err(bad(&format!(
+                "{} columns ({})",
+                INCLINOMETER_COLUMNS.len(),
+                INCLINOMETER_COLUMNS.join(",")
+            )));
+        }
+        if let Some(first) = row_of[mounting][k] {
+            return Err(bad(&format!(
+                "one reading per motor angle and mounting (row {first} already gives {m}° on the {mounting})"
+            )));
+        }
+        row_of[mounting][k] = Some(row);
         out[mounting][k] = match rec.get(2).unwrap_or("") {
             "" => None,
-            v => Some(v.parse().map_err(|_| bad("an inclination_deg"))?),
+            v => Some(
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite() && x.abs() <= 360.0)
+                    .ok_or_else(|| bad("an inclination_deg: a finite angle within ±360°"))?,
+            ),
         };
     }
     Ok(out)

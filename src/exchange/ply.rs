@@ -1,9 +1,8 @@
-//! Point clouds as PLY (the `ply-rs-bw` crate): `x y z` as doubles in mm, with an integer
+//! Point clouds as PLY (written with the `ply-rs-bw` crate, read by [`read_ply`]): `x y z` as doubles in mm, with an integer
 //! `label` (0 proximal, 1 medial, 2 distal) for laser clouds or `red green blue` (uchar) for
 //! white-light clouds. Binary little-endian or ASCII. A pose's cloud ([`PoseCloud`]) becomes a
 //! PLY cloud and back here, and nowhere else.
 
-use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{
     Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
     ScalarType,
@@ -146,75 +145,416 @@ pub fn write_ply(cloud: &PlyCloud, encoding: PlyEncoding) -> Result<Vec<u8>, Exc
     Ok(buf)
 }
 
-fn number(p: &Property) -> Option<f64> {
-    Some(match p {
-        Property::Char(v) => *v as f64,
-        Property::UChar(v) => *v as f64,
-        Property::Short(v) => *v as f64,
-        Property::UShort(v) => *v as f64,
-        Property::Int(v) => *v as f64,
-        Property::UInt(v) => *v as f64,
-        Property::Float(v) => *v as f64,
-        Property::Double(v) => *v,
-        _ => return None,
-    })
-}
-
-/// Reads a cloud: any scalar types, `x y z` required, `label` and `red green blue` optional.
+/// Reads a cloud: `x y z` required, `label` and `red green blue` optional, any scalar types,
+/// ASCII or binary of either byte order; other properties and other elements (faces, …) are
+/// skipped. A label must be a whole number, a colour a whole number in 0–255; a header that
+/// declares more vertices than the file can hold is refused before anything is allocated.
+///
+/// Its own reader, not `ply-rs-bw`'s: that parser builds a map of property names per vertex,
+/// about 800 bytes a point (4 GB for a 5-million-point cloud); this one keeps the cloud and
+/// nothing per point beyond it.
 pub fn read_ply(bytes: &[u8], file: &str) -> Result<PlyCloud, ExchangeError> {
     let err = |m: String| ExchangeError::Ply {
         file: file.to_string(),
         message: m,
     };
-    let mut reader = std::io::Cursor::new(bytes);
-    let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut reader)
-        .map_err(|e| err(format!("not a readable PLY file: {e}")))?;
-    let vertices = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| err("no `vertex` element".into()))?;
-    let def = ply
-        .header
-        .elements
-        .get("vertex")
-        .ok_or_else(|| err("no `vertex` element".into()))?;
-    let has = |n: &str| def.properties.contains_key(n);
-    for n in ["x", "y", "z"] {
-        if !has(n) {
-            return Err(err(format!("the vertex element has no `{n}` property")));
-        }
-    }
-    let labelled = has("label");
-    let coloured = has("red") && has("green") && has("blue");
+    let (header, body) = parse_header(bytes).map_err(&err)?;
+    let mut body = Body {
+        bytes: &bytes[body..],
+        at: 0,
+        format: header.format,
+    };
     let mut cloud = PlyCloud {
-        comments: ply.header.comments.clone(),
+        comments: header.comments.clone(),
         ..Default::default()
     };
-    let mut labels = Vec::new();
-    let mut colours = Vec::new();
-    for (i, v) in vertices.iter().enumerate() {
-        let get = |n: &str| {
-            v.get(n)
-                .and_then(number)
-                .ok_or_else(|| err(format!("vertex {i}: `{n}` is not a number")))
+    for element in &header.elements {
+        let most = most_elements(element, body.format, body.left());
+        if element.count > most {
+            return Err(err(format!(
+                "the header declares {} `{}` elements, but the {} bytes after it hold at most {most}",
+                element.count,
+                element.name,
+                body.left(),
+            )));
+        }
+        if element.name != "vertex" {
+            if element.properties.is_empty() {
+                continue;
+            }
+            for i in 0..element.count {
+                for prop in &element.properties {
+                    body.skip(prop)
+                        .map_err(|m| err(format!("{} {i}: {m}", element.name)))?;
+                }
+            }
+            continue;
+        }
+        read_vertices(element, &mut body, &mut cloud).map_err(&err)?;
+        return Ok(cloud);
+    }
+    Err(err("no `vertex` element".into()))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Ascii,
+    Little,
+    Big,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &str) -> Option<Scalar> {
+        Some(match name {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum PropKind {
+    Scalar(Scalar),
+    /// A list: the count's type, then the items'.
+    List(Scalar, Scalar),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Prop {
+    name: String,
+    kind: PropKind,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Element {
+    name: String,
+    count: usize,
+    properties: Vec<Prop>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Header {
+    format: Format,
+    elements: Vec<Element>,
+    comments: Vec<String>,
+}
+
+/// The longest header read, bytes: a header is a few hundred.
+const MAX_HEADER: usize = 64 * 1024;
+
+/// The header and the offset of the body.
+fn parse_header(bytes: &[u8]) -> Result<(Header, usize), String> {
+    let not_ply = || "not a readable PLY file: expected `ply` on the first line".to_string();
+    let window = &bytes[..bytes.len().min(MAX_HEADER)];
+    let mut at = 0;
+    let mut lines = Vec::new();
+    loop {
+        let rest = &window[at..];
+        let Some(n) = rest.iter().position(|&b| b == b'\n') else {
+            return Err(if lines.is_empty() {
+                not_ply()
+            } else {
+                format!("not a readable PLY file: no `end_header` in the first {MAX_HEADER} bytes")
+            });
         };
-        let p = [get("x")?, get("y")?, get("z")?];
-        cloud.points.push(p);
-        if labelled {
-            labels.push(get("label")? as i32);
+        let line = std::str::from_utf8(&rest[..n])
+            .map_err(|_| format!("header line {}: expected ASCII text", lines.len() + 1))?
+            .trim_end_matches('\r')
+            .to_string();
+        at += n + 1;
+        if lines.is_empty() && line.trim() != "ply" {
+            return Err(not_ply());
         }
-        if coloured {
-            colours.push([get("red")? as u8, get("green")? as u8, get("blue")? as u8]);
+        let end = line.trim() == "end_header";
+        lines.push(line);
+        if end {
+            break;
         }
     }
-    if labelled {
-        cloud.labels = Some(labels);
+    let mut format = None;
+    let mut elements: Vec<Element> = Vec::new();
+    let mut comments = Vec::new();
+    for (i, line) in lines.iter().enumerate().skip(1) {
+        let no = i + 1;
+        let bad = |what: &str| format!("header line {no}: expected {what}, found `{line}`");
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("format") => {
+                format = Some(match (words.next(), words.next()) {
+                    (Some("ascii"), Some("1.0")) => Format::Ascii,
+                    (Some("binary_little_endian"), Some("1.0")) => Format::Little,
+                    (Some("binary_big_endian"), Some("1.0")) => Format::Big,
+                    _ => {
+                        return Err(bad(
+                            "`format ascii|binary_little_endian|binary_big_endian 1.0`",
+                        ));
+                    }
+                })
+            }
+            Some("comment") => comments.push(
+                line.trim_start()
+                    .strip_prefix("comment")
+                    .unwrap_or("")
+                    .trim_start()
+                    .to_string(),
+            ),
+            Some("obj_info") | Some("end_header") => {}
+            Some("element") => {
+                let (Some(name), Some(count), None) = (words.next(), words.next(), words.next())
+                else {
+                    return Err(bad("`element NAME COUNT`"));
+                };
+                let count = count.parse().map_err(|_| bad("a whole element count"))?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    properties: Vec::new(),
+                });
+            }
+            Some("property") => {
+                let element = elements
+                    .last_mut()
+                    .ok_or_else(|| bad("an `element` line before its properties"))?;
+                let kind = match words.next() {
+                    Some("list") => {
+                        let count = words.next().and_then(Scalar::parse);
+                        let item = words.next().and_then(Scalar::parse);
+                        match (count, item) {
+                            (Some(c), Some(t)) if !matches!(c, Scalar::F32 | Scalar::F64) => {
+                                PropKind::List(c, t)
+                            }
+                            _ => return Err(bad("`property list COUNT_TYPE ITEM_TYPE NAME`")),
+                        }
+                    }
+                    Some(t) => {
+                        PropKind::Scalar(Scalar::parse(t).ok_or_else(|| bad("a scalar type"))?)
+                    }
+                    None => return Err(bad("`property TYPE NAME`")),
+                };
+                let (Some(name), None) = (words.next(), words.next()) else {
+                    return Err(bad("`property TYPE NAME`"));
+                };
+                if element.properties.iter().any(|p| p.name == name) {
+                    return Err(bad("each property once"));
+                }
+                element.properties.push(Prop {
+                    name: name.to_string(),
+                    kind,
+                });
+            }
+            _ => {
+                return Err(bad(
+                    "`format`, `comment`, `obj_info`, `element`, `property` or `end_header`",
+                ));
+            }
+        }
     }
-    if coloured {
-        cloud.colours = Some(colours);
+    let format = format.ok_or("not a readable PLY file: no `format` line")?;
+    Ok((
+        Header {
+            format,
+            elements,
+            comments,
+        },
+        at,
+    ))
+}
+
+/// The body, read value by value.
+struct Body<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    format: Format,
+}
+
+impl Body<'_> {
+    fn left(&self) -> usize {
+        self.bytes.len() - self.at
     }
-    Ok(cloud)
+
+    /// The next value as a double (integers exactly).
+    fn value(&mut self, t: Scalar) -> Result<f64, String> {
+        if self.format == Format::Ascii {
+            return self.word().and_then(|w| {
+                w.parse::<f64>()
+                    .map_err(|_| format!("expected a number, found `{w}`"))
+            });
+        }
+        let n = t.size();
+        if self.left() < n {
+            return Err("the file ends inside it (truncated?)".into());
+        }
+        let b = &self.bytes[self.at..self.at + n];
+        self.at += n;
+        let mut a = [0u8; 8];
+        a[..n].copy_from_slice(b);
+        if self.format == Format::Big {
+            a[..n].reverse();
+        }
+        Ok(match t {
+            Scalar::I8 => a[0] as i8 as f64,
+            Scalar::U8 => a[0] as f64,
+            Scalar::I16 => i16::from_le_bytes([a[0], a[1]]) as f64,
+            Scalar::U16 => u16::from_le_bytes([a[0], a[1]]) as f64,
+            Scalar::I32 => i32::from_le_bytes([a[0], a[1], a[2], a[3]]) as f64,
+            Scalar::U32 => u32::from_le_bytes([a[0], a[1], a[2], a[3]]) as f64,
+            Scalar::F32 => f32::from_le_bytes([a[0], a[1], a[2], a[3]]) as f64,
+            Scalar::F64 => f64::from_le_bytes(a),
+        })
+    }
+
+    /// The next whitespace-separated word of an ASCII body.
+    fn word(&mut self) -> Result<&str, String> {
+        let b = self.bytes;
+        while self.at < b.len() && b[self.at].is_ascii_whitespace() {
+            self.at += 1;
+        }
+        let start = self.at;
+        while self.at < b.len() && !b[self.at].is_ascii_whitespace() {
+            self.at += 1;
+        }
+        if start == self.at {
+            return Err("the file ends inside it (truncated?)".into());
+        }
+        std::str::from_utf8(&b[start..self.at]).map_err(|_| "expected ASCII text".to_string())
+    }
+
+    fn skip(&mut self, p: &Prop) -> Result<(), String> {
+        match p.kind {
+            PropKind::Scalar(t) => self.value(t).map(|_| ()),
+            PropKind::List(c, t) => {
+                let n = self.value(c)?;
+                if !(n >= 0.0 && n.fract() == 0.0 && n <= self.left() as f64) {
+                    return Err(format!("`{}`: a list of {n} items", p.name));
+                }
+                for _ in 0..n as usize {
+                    self.value(t)?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// How many elements like `element` `left` bytes can hold at most: each takes at least its
+/// binary record, or in ASCII one digit and one separator per value (none after the last).
+fn most_elements(element: &Element, format: Format, left: usize) -> usize {
+    let least = least_element_bytes(element, format);
+    match format {
+        Format::Ascii => left.saturating_add(1) / least,
+        _ => left / least,
+    }
+}
+
+fn least_element_bytes(element: &Element, format: Format) -> usize {
+    element
+        .properties
+        .iter()
+        .map(|p| match (format, &p.kind) {
+            (Format::Ascii, _) => 2,
+            (_, PropKind::Scalar(t)) => t.size(),
+            (_, PropKind::List(c, _)) => c.size(),
+        })
+        .sum::<usize>()
+        .max(1)
+}
+
+fn read_vertices(element: &Element, body: &mut Body, cloud: &mut PlyCloud) -> Result<(), String> {
+    let index = |n: &str| element.properties.iter().position(|p| p.name == n);
+    let (Some(x), Some(y), Some(z)) = (index("x"), index("y"), index("z")) else {
+        let missing = ["x", "y", "z"].into_iter().find(|n| index(n).is_none());
+        return Err(format!(
+            "the vertex element has no `{}` property",
+            missing.unwrap_or("x")
+        ));
+    };
+    let label = index("label");
+    let colour = match (index("red"), index("green"), index("blue")) {
+        (Some(r), Some(g), Some(b)) => Some([r, g, b]),
+        _ => None,
+    };
+    for (i, p) in element.properties.iter().enumerate() {
+        let used = [Some(x), Some(y), Some(z), label].contains(&Some(i))
+            || colour.is_some_and(|c| c.contains(&i));
+        if used && !matches!(p.kind, PropKind::Scalar(_)) {
+            return Err(format!(
+                "vertex property `{}`: expected a scalar, found a list",
+                p.name
+            ));
+        }
+    }
+    cloud.points.reserve_exact(element.count);
+    let mut labels = label.map(|_| Vec::with_capacity(element.count));
+    let mut colours = colour.map(|_| Vec::with_capacity(element.count));
+    let mut values = vec![0.0; element.properties.len()];
+    for v in 0..element.count {
+        for (k, p) in element.properties.iter().enumerate() {
+            values[k] = match p.kind {
+                PropKind::Scalar(t) => body
+                    .value(t)
+                    .map_err(|m| format!("vertex {v}, `{}`: {m}", p.name))?,
+                PropKind::List(..) => {
+                    body.skip(p).map_err(|m| format!("vertex {v}: {m}"))?;
+                    0.0
+                }
+            };
+        }
+        cloud.points.push([values[x], values[y], values[z]]);
+        if let (Some(l), Some(labels)) = (label, labels.as_mut()) {
+            let value = values[l];
+            if !(value.fract() == 0.0 && value.abs() <= i32::MAX as f64) {
+                return Err(format!(
+                    "vertex {v}: expected a whole-number `label`, found {value}"
+                ));
+            }
+            labels.push(value as i32);
+        }
+        if let (Some(c), Some(colours)) = (colour, colours.as_mut()) {
+            let mut rgb = [0u8; 3];
+            for (j, &k) in c.iter().enumerate() {
+                let value = values[k];
+                if !(value.fract() == 0.0 && (0.0..=255.0).contains(&value)) {
+                    return Err(format!(
+                        "vertex {v}: expected `{}` a whole number in 0–255, found {value}",
+                        element.properties[k].name
+                    ));
+                }
+                rgb[j] = value as u8;
+            }
+            colours.push(rgb);
+        }
+    }
+    cloud.labels = labels;
+    cloud.colours = colours;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -240,6 +580,140 @@ mod tests {
             c.colours = Some(vec![[255, 0, 3], [9, 128, 77]]);
             let bytes = write_ply(&c, encoding).unwrap();
             assert_eq!(read_ply(&bytes, "t.ply").unwrap(), c);
+        }
+    }
+
+    fn header(format: &str, vertex: &str, count: usize) -> Vec<u8> {
+        format!("ply\nformat {format} 1.0\nelement vertex {count}\n{vertex}end_header\n")
+            .into_bytes()
+    }
+
+    #[test]
+    fn other_types_byte_orders_and_elements_are_read() {
+        // Big-endian floats, a uchar label and a face element before the vertices.
+        let mut b = b"ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list uchar int vertex_indices\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty uchar label\nend_header\n".to_vec();
+        b.extend([3u8]);
+        for i in [0i32, 1, 2] {
+            b.extend(i.to_be_bytes());
+        }
+        for (p, l) in [([1.5f32, -2.0, 3.25], 1u8), ([0.0, 0.5, -0.25], 7)] {
+            for x in p {
+                b.extend(x.to_be_bytes());
+            }
+            b.push(l);
+        }
+        let c = read_ply(&b, "t.ply").unwrap();
+        assert_eq!(c.points, vec![[1.5, -2.0, 3.25], [0.0, 0.5, -0.25]]);
+        assert_eq!(c.labels, Some(vec![1, 7]));
+    }
+
+    #[test]
+    fn labels_and_colours_must_be_whole_numbers_in_range() {
+        for (label, ok) in [("1", true), ("1.9", false), ("nan", false), ("-3", true)] {
+            let mut b = header(
+                "ascii",
+                "property double x\nproperty double y\nproperty double z\nproperty float label\n",
+                1,
+            );
+            b.extend(format!("0 0 0 {label}\n").bytes());
+            assert_eq!(read_ply(&b, "t.ply").is_ok(), ok, "label {label}");
+        }
+        let mut b = header(
+            "ascii",
+            "property double x\nproperty double y\nproperty double z\nproperty int red\nproperty int green\nproperty int blue\n",
+            1,
+        );
+        b.extend(b"0 0 0 255 256 0\n");
+        let e = read_ply(&b, "t.ply").unwrap_err().to_string();
+        assert!(e.contains("`green`") && e.contains("0–255"), "{e}");
+    }
+
+    #[test]
+    fn a_header_promising_more_than_the_file_holds_is_refused_before_allocating() {
+        // 10^15 vertices would be 24 PB of points: refused from the file's length alone.
+        let mut b = header(
+            "binary_little_endian",
+            "property double x\nproperty double y\nproperty double z\n",
+            1_000_000_000_000_000,
+        );
+        b.extend([0u8; 48]);
+        let e = read_ply(&b, "big.ply").unwrap_err().to_string();
+        assert!(
+            e.starts_with("big.ply:") && e.contains("hold at most 2"),
+            "{e}"
+        );
+        // A truncated body names the vertex.
+        let mut b = header(
+            "binary_little_endian",
+            "property double x\nproperty double y\nproperty double z\n",
+            2,
+        );
+        b.extend([0u8; 30]);
+        let e = read_ply(&b, "cut.ply").unwrap_err().to_string();
+        assert!(e.contains("hold at most 1"), "{e}");
+        let mut b = header(
+            "ascii",
+            "property double x\nproperty double y\nproperty double z\n",
+            2,
+        );
+        b.extend(b"10.5 20.5 30.5\n40.5 50.5");
+        let e = read_ply(&b, "cut.ply").unwrap_err().to_string();
+        assert!(
+            e.contains("vertex 1, `z`") && e.contains("truncated"),
+            "{e}"
+        );
+    }
+
+    proptest::proptest! {
+        /// The reader gives what ply-rs-bw's own parser reads from the writer's bytes (an
+        /// independent implementation of the format), for any cloud and both encodings.
+        #[test]
+        fn reads_what_ply_rs_reads(
+            points in proptest::collection::vec(proptest::array::uniform3(-1e6f64..1e6), 0..40),
+            kind in 0u8..3,
+            ascii in proptest::bool::ANY,
+            seed in 0u64..1000,
+        ) {
+            let n = points.len();
+            let cloud = PlyCloud {
+                labels: (kind == 1).then(|| (0..n).map(|i| ((i as u64 * 7 + seed) % 5) as i32 - 1).collect()),
+                colours: (kind == 2).then(|| (0..n).map(|i| [(i as u64 + seed) as u8, 3, 255]).collect()),
+                points,
+                comments: vec!["units mm".into()],
+            };
+            let encoding = if ascii { PlyEncoding::Ascii } else { PlyEncoding::BinaryLittleEndian };
+            let bytes = write_ply(&cloud, encoding).unwrap();
+            let theirs = ply_rs_bw::parser::Parser::<DefaultElement>::new()
+                .read_ply(&mut std::io::Cursor::new(&bytes))
+                .unwrap();
+            let mine = read_ply(&bytes, "t.ply").unwrap();
+            let vertices = theirs.payload.get("vertex").map(Vec::as_slice).unwrap_or(&[]);
+            proptest::prop_assert_eq!(vertices.len(), mine.points.len());
+            for (v, p) in vertices.iter().zip(&mine.points) {
+                for (k, name) in ["x", "y", "z"].iter().enumerate() {
+                    proptest::prop_assert_eq!(v.get(*name), Some(&Property::Double(p[k])));
+                }
+            }
+            proptest::prop_assert_eq!(mine, cloud);
+        }
+
+        /// Any bytes, and any cut of a valid file: a typed error or a cloud, never a panic.
+        #[test]
+        fn never_panics_on_bytes_or_cuts(
+            junk in proptest::collection::vec(proptest::num::u8::ANY, 0..300),
+            cut in 0usize..400,
+            ascii in proptest::bool::ANY,
+        ) {
+            let _ = read_ply(&junk, "junk.ply");
+            let mut with_header = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\nproperty int label\nend_header\n".to_vec();
+            with_header.extend(&junk);
+            let _ = read_ply(&with_header, "junk.ply");
+            let encoding = if ascii { PlyEncoding::Ascii } else { PlyEncoding::BinaryLittleEndian };
+            let good = write_ply(&sample(), encoding).unwrap();
+            let cut = cut.min(good.len());
+            if let Err(e) = read_ply(&good[..cut], "cut.ply") {
+                proptest::prop_assert!(e.to_string().starts_with("cut.ply:"));
+            }
         }
     }
 

@@ -81,12 +81,29 @@ pub(super) fn vector(v: &Value, what: &str) -> Result<[f64; 3], String> {
         .as_array()
         .filter(|a| a.len() == 3)
         .ok_or_else(|| format!("{what}: expected [x, y, z], found {v}"))?;
-    Ok([
+    let d = [
         number(&a[0], what)?,
         number(&a[1], what)?,
         number(&a[2], what)?,
-    ])
+    ];
+    // Any length will do for a direction, within reason: a zero one has no direction, and
+    // one whose squared length overflows turns every angle taken from it into NaN.
+    let length = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !AXIS_LENGTH.contains(&length) {
+        return Err(format!(
+            "{what}: expected a direction of length between {:e} and {:e}, found {v} (length {length:e})",
+            AXIS_LENGTH.start(),
+            AXIS_LENGTH.end()
+        ));
+    }
+    Ok(d)
 }
+
+/// The lengths a direction read from a file may have.
+const AXIS_LENGTH: std::ops::RangeInclusive<f64> = 1e-9..=1e9;
+
+/// The joint angles a file may give, degrees: a relative rotation about a pin.
+const JOINT_DEG: std::ops::RangeInclusive<f64> = -360.0..=360.0;
 
 /// `{"proximal":…,"medial":…,"distal":…}`, degrees; `what` names the place in messages.
 pub fn joint_deg_of(v: &Value, what: &str) -> Result<[f64; 3], String> {
@@ -97,9 +114,18 @@ pub fn joint_deg_of(v: &Value, what: &str) -> Result<[f64; 3], String> {
     }
     let get = |p: Phalanx| {
         let k = p.name();
-        v.get(k)
-            .ok_or_else(|| format!("{what}.{k}: missing"))
-            .and_then(|x| number(x, &format!("{what}.{k}")))
+        let at = format!("{what}.{k}");
+        let x = v
+            .get(k)
+            .ok_or_else(|| format!("{at}: missing"))
+            .and_then(|x| number(x, &at))?;
+        if !JOINT_DEG.contains(&x) {
+            return Err(format!(
+                "{at}: expected a joint angle within ±{}°, found {x}",
+                JOINT_DEG.end()
+            ));
+        }
+        Ok(x)
     };
     Ok([
         get(Phalanx::Proximal)?,

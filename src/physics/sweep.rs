@@ -81,6 +81,13 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
             }
         }
         let q = fw.joint_angles();
+        // Validation keeps every parameter physical, but a combination of them can still make
+        // the integration blow up: that is an error of the run, never a NaN truth.
+        if q.iter().any(|x| !x.is_finite()) {
+            return Err(PhysicsError::Diverged {
+                motor_deg: target_nominal.to_degrees(),
+            });
+        }
         poses.push(TruthPose {
             motor_commanded: target_nominal,
             motor_actual: motor,

@@ -8,14 +8,46 @@
 //! angles: [`crate::reconstruct::estimate_angles`].
 
 use std::io::Read;
+use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::{Command, Stdio};
+use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
 use wait_timeout::ChildExt;
 
 use crate::exchange::{PlyCloud, PlyEncoding, parse_reconstructor_output, write_ply};
+use crate::input;
 use crate::reconstruct::{PoseCloud, PoseEstimate};
+
+/// How long the pipes may stay open once the program's process group has ended.
+const PIPE_GRACE: Duration = Duration::from_secs(2);
+
+/// A thread reading `pipe` to its end, keeping at most `limit`; the receiver gets the bytes
+/// kept and whether there were more.
+fn drain(
+    pipe: Option<impl Read + Send + 'static>,
+    limit: input::Limit,
+) -> Receiver<(Vec<u8>, bool)> {
+    let (send, receive) = channel();
+    std::thread::spawn(move || {
+        let got = pipe.map_or((Vec::new(), false), |p| input::read_capped(p, limit));
+        let _ = send.send(got);
+    });
+    receive
+}
+
+/// Ends the process group `pgid` (the program and whatever it started), if any of it is left.
+fn end_group(pgid: u32) {
+    let Ok(pgid) = libc::pid_t::try_from(pgid) else {
+        return;
+    };
+    // SAFETY: kill(2) with a negative pid signals the group of that id; it touches no memory.
+    // The group is the one `process_group(0)` made for the child, whose id it has.
+    unsafe {
+        libc::kill(-pgid, libc::SIGKILL);
+    }
+}
 
 /// The command and its limits.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,6 +81,9 @@ impl ExternalReconstructor {
         )
         .map_err(|e| e.to_string())?;
         std::fs::write(&ply, bytes).map_err(|e| format!("{}: {e}", ply.display()))?;
+        // The program and everything it starts form one process group, ended as a whole once
+        // the program has exited or run out of time: a child left behind holding the pipes
+        // would otherwise keep the readers (and digitus) waiting.
         let mut child = Command::new(&self.argv[0])
             .args(&self.argv[1..])
             .arg(&ply)
@@ -56,31 +91,20 @@ impl ExternalReconstructor {
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
+            .process_group(0)
             .spawn()
             .map_err(|e| format!("`{}`: cannot start: {e}", self.argv[0]))?;
-        // Drain both pipes while waiting, so a talkative program cannot block on a full pipe.
-        let mut out_pipe = child.stdout.take().expect("piped");
-        let mut err_pipe = child.stderr.take().expect("piped");
-        let out_reader = std::thread::spawn(move || {
-            let mut s = Vec::new();
-            let _ = out_pipe.read_to_end(&mut s);
-            s
-        });
-        let err_reader = std::thread::spawn(move || {
-            let mut s = Vec::new();
-            let _ = err_pipe.read_to_end(&mut s);
-            s
-        });
-        let status = match child
-            .wait_timeout(self.timeout)
-            .map_err(|e| e.to_string())?
-        {
+        // Drain both pipes while waiting, so a talkative program cannot block on a full pipe;
+        // each keeps at most its limit.
+        let out_reader = drain(child.stdout.take(), input::REPORT_STDOUT);
+        let err_reader = drain(child.stderr.take(), input::REPORT_STDERR);
+        let waited = child.wait_timeout(self.timeout);
+        end_group(child.id());
+        let status = match waited.map_err(|e| e.to_string())? {
             Some(status) => status,
             None => {
                 let _ = child.kill();
                 let _ = child.wait();
-                // The readers are left to finish on their own: a grandchild the program
-                // started may hold its pipes open for longer.
                 return Err(format!(
                     "`{}` did not finish within {} s and was stopped",
                     self.argv[0],
@@ -88,8 +112,20 @@ impl ExternalReconstructor {
                 ));
             }
         };
-        let stdout = out_reader.join().unwrap_or_default();
-        let stderr = err_reader.join().unwrap_or_default();
+        let _ = child.wait();
+        // The group is gone, so the pipes close; a process that left the group (setsid) and
+        // still holds them is not waited for.
+        let (stdout, stdout_over) = out_reader
+            .recv_timeout(PIPE_GRACE)
+            .map_err(|_| format!("`{}` exited but its output stayed open", self.argv[0]))?;
+        let (stderr, _) = err_reader.recv_timeout(PIPE_GRACE).unwrap_or_default();
+        if stdout_over {
+            return Err(format!(
+                "`{}` printed more than {} on standard output; expected one pose's estimate",
+                self.argv[0],
+                input::REPORT_STDOUT
+            ));
+        }
         if !status.success() {
             return Err(format!(
                 "`{}` failed ({status}){}",

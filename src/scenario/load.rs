@@ -35,7 +35,7 @@ pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
         key: "<document>".into(),
         message: e.to_string(),
     })?;
-    load_str(&text, path).map_err(|e| relocate(e, &layers))
+    load_text(&text, path).map_err(|e| relocate(e, &layers))
 }
 
 /// The file and its bases, the file first; each as (path, text, table without `extends`).
@@ -43,9 +43,11 @@ fn read_layers(
     path: &Path,
     layers: &mut Vec<(PathBuf, String, toml::Table)>,
 ) -> Result<(), ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-        file: path.to_path_buf(),
-        source,
+    let text = crate::input::read_text(path, crate::input::SCENARIO).map_err(|source| {
+        ScenarioError::Io {
+            file: path.to_path_buf(),
+            source,
+        }
     })?;
     let mut table: toml::Table = match toml::from_str(&text) {
         Ok(t) => t,
@@ -72,6 +74,12 @@ fn read_layers(
     let Some(name) = base.as_str() else {
         return Err(invalid("expected the path of a scenario file".into()));
     };
+    // Only scenario files: a base that is not TOML would have its text quoted in the errors.
+    if Path::new(name).extension().and_then(|e| e.to_str()) != Some("toml") {
+        return Err(invalid(format!(
+            "expected the path of a scenario file ending in .toml, found `{name}`"
+        )));
+    }
     let base_path = file.parent().unwrap_or(Path::new(".")).join(name);
     if layers.len() > MAX_EXTENDS || layers.iter().any(|(f, _, _)| *f == base_path) {
         return Err(invalid(format!(
@@ -100,7 +108,7 @@ fn relocate(e: ScenarioError, layers: &[(PathBuf, String, toml::Table)]) -> Scen
     let place = |key: &str| {
         layers.iter().find_map(|(f, t, _)| {
             let span = span_of_key(t, key)?;
-            let found = key_at(t, &span).is_some_and(|k| k == key);
+            let found = key_at(t, &span).is_some_and(|k| is_key(&k, key));
             found.then(|| (f.clone(), line_column(t, span.start)))
         })
     };
@@ -120,6 +128,8 @@ fn relocate(e: ScenarioError, layers: &[(PathBuf, String, toml::Table)]) -> Scen
         ScenarioError::Invalid {
             key, message, file, ..
         } => {
+            let texts: Vec<&str> = layers.iter().map(|(_, t, _)| t.as_str()).collect();
+            let key = one_key(&key, &texts);
             let (file, (line, column)) = place(&key).unwrap_or((file, (1, 1)));
             ScenarioError::Invalid {
                 file,
@@ -172,12 +182,57 @@ pub fn with_overrides(s: &Scenario, overrides: &[(String, f64)]) -> Result<Scena
 
 /// Parses and validates scenario text; `file` is used in error messages only.
 pub fn load_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
+    load_text(text, file).map_err(|e| match e {
+        ScenarioError::Invalid {
+            file, key, message, ..
+        } if key.contains('|') => {
+            let key = one_key(&key, &[text]);
+            let span = span_of_key(text, &key).unwrap_or(0..0);
+            let (line, column) = line_column(text, span.start);
+            ScenarioError::Invalid {
+                file,
+                line,
+                column,
+                key,
+                message,
+            }
+        }
+        e => e,
+    })
+}
+
+/// A fault about several keys together (`a|b|c`, the work a scenario implies) is reported at
+/// the first of them that the first layer sets, then its base, and so on; or at the first.
+fn one_key(keys: &str, texts: &[&str]) -> String {
+    let set_in = |text: &str, key: &str| {
+        span_of_key(text, key)
+            .is_some_and(|span| key_at(text, &span).is_some_and(|k| is_key(&k, key)))
+    };
+    texts
+        .iter()
+        .find_map(|t| keys.split('|').find(|k| set_in(t, k)))
+        .unwrap_or_else(|| keys.split('|').next().unwrap_or(keys))
+        .to_string()
+}
+
+/// Whether the innermost key found at a span, `found`, is `key` (or an element of its array,
+/// `key.0`).
+fn is_key(found: &str, key: &str) -> bool {
+    found == key
+        || found
+            .strip_prefix(key)
+            .is_some_and(|rest| rest.starts_with('.'))
+}
+
+/// As [`load_str`], with a fault about several keys left as `a|b|c` for the caller to place.
+fn load_text(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
     let scenario: Scenario = match toml::from_str(text) {
         Ok(s) => s,
         Err(e) => return Err(syntax_error(text, file, &e)),
     };
     if let Some((key, message)) = validate(&scenario).into_iter().next() {
-        let span = span_of_key(text, &key).unwrap_or(0..0);
+        let first = key.split('|').next().unwrap_or(&key);
+        let span = span_of_key(text, first).unwrap_or(0..0);
         let (line, column) = line_column(text, span.start);
         return Err(ScenarioError::Invalid {
             file: file.to_path_buf(),
@@ -300,8 +355,10 @@ fn descend(node: &Spanned<DeValue>, span: &Range<usize>, path: &mut Vec<String>)
                 if descend(v, span, path) {
                     return true;
                 }
-                let is_scalar = !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_));
-                if contains(k.span()) || (is_scalar && contains(v.span())) {
+                // A span in no element of an array (its brackets, the array as a whole) is
+                // the array's key.
+                let is_leaf = !matches!(v.get_ref(), DeValue::Table(_));
+                if contains(k.span()) || (is_leaf && contains(v.span())) {
                     return true;
                 }
                 path.pop();
@@ -382,11 +439,6 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
                 "expected stop_deg ≥ start_deg ({}), found {}: the sweep is empty",
                 sw.start_deg, sw.stop_deg
             ),
-        ));
-    } else if sw.step_deg > 0.0 && (sw.stop_deg - sw.start_deg) / sw.step_deg > 100_000.0 {
-        faults.push((
-            "sweep.step_deg".into(),
-            "expected at most 100 000 poses".into(),
         ));
     }
     for p in Phalanx::ALL {
@@ -652,7 +704,6 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
         ("purge_radius_mm", r.purge_radius_mm, false),
         ("vote_radius_mm", r.vote_radius_mm, true),
         ("cluster_gap_mm", r.cluster_gap_mm, true),
-        ("external_timeout_s", r.external_timeout_s, false),
     ] {
         if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
             let bound = if zero_ok { "≥ 0" } else { "> 0" };
@@ -661,6 +712,17 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
                 format!("expected a finite number {bound}, found {v}"),
             ));
         }
+    }
+    // A day per pose is more than any reconstructor needs; beyond it the run would simply
+    // never end.
+    if !(r.external_timeout_s > 0.0 && r.external_timeout_s <= 86_400.0) {
+        faults.push((
+            "reconstruct.external_timeout_s".into(),
+            format!(
+                "expected a timeout in seconds in (0, 86400] (a day), found {}",
+                r.external_timeout_s
+            ),
+        ));
     }
     let mc = &s.montecarlo;
     for (key, v, least) in [
@@ -752,7 +814,247 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             ),
         ));
     }
+    physical_ranges(s, &mut faults);
+    work_bounds(s, &mut faults);
     faults
+}
+
+/// Values that are well-formed but not a finger on a bench: each key's range is wide (most are
+/// a hundred times paper.toml's value either way) and only keeps the physics finite and the
+/// run finishing. The ranges are assumptions of digitus, not figures of the paper.
+fn physical_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    let mut within = |key: String, v: f64, lo: f64, hi: f64, unit: &str| {
+        // NaN and the non-positive values already have their own fault.
+        if v.is_finite() && v > 0.0 && !(lo..=hi).contains(&v) {
+            faults.push((
+                key,
+                format!(
+                    "expected {lo}–{hi} {unit}, found {v}: outside what a finger on a bench can be"
+                ),
+            ));
+        }
+    };
+    within("base.length_mm".into(), s.base.length_mm, 1.0, 1000.0, "mm");
+    within("base.radius_mm".into(), s.base.radius_mm, 0.5, 200.0, "mm");
+    for p in Phalanx::ALL {
+        let g = s.phalanges.get(p);
+        within(
+            format!("phalanges.{p}.length_mm"),
+            g.length_mm,
+            1.0,
+            1000.0,
+            "mm",
+        );
+        within(
+            format!("phalanges.{p}.radius_mm"),
+            g.radius_mm,
+            0.5,
+            200.0,
+            "mm",
+        );
+        within(
+            format!("phalanges.{p}.mass_g"),
+            g.mass_g,
+            0.01,
+            10_000.0,
+            "g",
+        );
+        let j = s.joints.get(p);
+        within(
+            format!("joints.{p}.spring_stiffness_nmm_per_deg"),
+            j.spring_stiffness_nmm_per_deg,
+            1e-6,
+            1e4,
+            "N·mm/°",
+        );
+        within(
+            format!("joints.{p}.moment_arm_mm"),
+            j.moment_arm_mm,
+            0.01,
+            200.0,
+            "mm",
+        );
+        within(
+            format!("joints.{p}.friction_nmm"),
+            j.friction_nmm,
+            0.0,
+            1e5,
+            "N·mm",
+        );
+    }
+    within(
+        "actuator.pulley_radius_mm".into(),
+        s.actuator.pulley_radius_mm,
+        0.1,
+        500.0,
+        "mm",
+    );
+    within(
+        "actuator.tendon_stiffness_n_per_mm".into(),
+        s.actuator.tendon_stiffness_n_per_mm,
+        0.01,
+        1e5,
+        "N/mm",
+    );
+    within(
+        "antagonist.stiffness_n_per_mm".into(),
+        s.antagonist.stiffness_n_per_mm,
+        1e-6,
+        1e5,
+        "N/mm",
+    );
+    within(
+        "antagonist.preload_n".into(),
+        s.antagonist.preload_n,
+        0.0,
+        1e4,
+        "N",
+    );
+    let ph = &s.physics;
+    within(
+        "physics.timestep_ms".into(),
+        ph.timestep_ms,
+        0.01,
+        20.0,
+        "ms",
+    );
+    within(
+        "physics.ramp_deg_per_s".into(),
+        ph.ramp_deg_per_s,
+        0.1,
+        1e5,
+        "°/s",
+    );
+    within(
+        "physics.settle_speed_deg_per_s".into(),
+        ph.settle_speed_deg_per_s,
+        1e-6,
+        1e4,
+        "°/s",
+    );
+    let v = &s.variation;
+    within(
+        "variation.servo_error_deg".into(),
+        v.servo_error_deg,
+        0.0,
+        90.0,
+        "°",
+    );
+    within(
+        "variation.tendon_slack_mm".into(),
+        v.tendon_slack_mm,
+        0.0,
+        50.0,
+        "mm",
+    );
+    within(
+        "variation.friction_spread".into(),
+        v.friction_spread,
+        0.0,
+        10.0,
+        "(a relative spread)",
+    );
+    let sw = &s.sweep;
+    for (k, x) in [("start_deg", sw.start_deg), ("stop_deg", sw.stop_deg)] {
+        if x.is_finite() && x.abs() > 3600.0 {
+            faults.push((
+                format!("sweep.{k}"),
+                format!("expected a motor angle within ±3600° (ten turns), found {x}"),
+            ));
+        }
+    }
+}
+
+/// The most work a scenario may imply, each checked before anything is allocated or run. A
+/// paper.toml run is 11 poses, about 45 time steps of ramp per pose, 0.2 M laser rays and 0.9 M
+/// white-light pixels per scan: every bound is more than a hundred times that.
+pub const MAX_POSES: usize = 1000;
+/// Time steps of the motor ramp from one pose to the next, and of settling.
+pub const MAX_STEPS_PER_POSE: f64 = 1e6;
+/// Rays of one laser scan (all passes over the three phalanges).
+pub const MAX_LASER_RAYS: f64 = 5e7;
+/// Pixels of one white-light view that cast rays (after `pixel_step`).
+pub const MAX_WHITE_LIGHT_PIXELS: f64 = 5e7;
+/// Trials of a Monte-Carlo study.
+pub const MAX_TRIALS: usize = 1_000_000;
+
+fn work_bounds(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    let sw = &s.sweep;
+    if sw.step_deg > 0.0 && sw.stop_deg >= sw.start_deg && sw.stop_deg.is_finite() {
+        let poses = (sw.stop_deg - sw.start_deg) / sw.step_deg + 1.0;
+        if poses > MAX_POSES as f64 {
+            faults.push((
+                "sweep.step_deg|sweep.start_deg|sweep.stop_deg".into(),
+                format!("expected at most {MAX_POSES} poses, found {poses:.0}"),
+            ));
+        }
+    }
+    let ph = &s.physics;
+    if ph.timestep_ms > 0.0 && ph.ramp_deg_per_s > 0.0 && sw.step_deg > 0.0 {
+        let ramp = sw.step_deg / ph.ramp_deg_per_s / (ph.timestep_ms * 1e-3);
+        if ramp > MAX_STEPS_PER_POSE {
+            faults.push((
+                "physics.ramp_deg_per_s|physics.timestep_ms|sweep.step_deg".into(),
+                format!(
+                    "expected at most {MAX_STEPS_PER_POSE:e} time steps of ramp per pose, found {ramp:.3e} (step_deg / ramp_deg_per_s / timestep_ms)"
+                ),
+            ));
+        }
+    }
+    for (k, n) in [
+        ("settle_steps", ph.settle_steps),
+        ("max_settle_steps", ph.max_settle_steps),
+    ] {
+        if n as f64 > MAX_STEPS_PER_POSE {
+            faults.push((
+                format!("physics.{k}"),
+                format!("expected at most {MAX_STEPS_PER_POSE:e} time steps, found {n}"),
+            ));
+        }
+    }
+    let l = &s.instruments.laser;
+    if l.line_pitch_mm > 0.0 && l.point_pitch_mm > 0.0 && l.line_half_length_mm > 0.0 {
+        let margin = 2.0 * (l.hinge_band_mm.max(0.0) + 1.0);
+        let lines: f64 = Phalanx::ALL
+            .iter()
+            .map(|p| (s.phalanges.get(*p).length_mm + margin) / l.line_pitch_mm + 1.0)
+            .sum();
+        let rays = l.passes as f64 * lines * (2.0 * l.line_half_length_mm / l.point_pitch_mm + 1.0);
+        if rays > MAX_LASER_RAYS {
+            faults.push((
+                "instruments.laser.passes|instruments.laser.line_pitch_mm|instruments.laser.point_pitch_mm|instruments.laser.line_half_length_mm".into(),
+                format!(
+                    "expected at most {MAX_LASER_RAYS:e} rays per scan, found {rays:.3e} (passes × lines × points a line: passes, line_pitch_mm, point_pitch_mm, line_half_length_mm)"
+                ),
+            ));
+        }
+    }
+    let w = &s.instruments.white_light;
+    if w.pixel_step > 0 {
+        let pixels = (w.pixels[0] as f64 / w.pixel_step as f64).ceil()
+            * (w.pixels[1] as f64 / w.pixel_step as f64).ceil();
+        if pixels > MAX_WHITE_LIGHT_PIXELS {
+            faults.push((
+                "instruments.white_light.pixels|instruments.white_light.pixel_step".into(),
+                format!(
+                    "expected at most {MAX_WHITE_LIGHT_PIXELS:e} pixels cast per view, found {pixels:.3e} (pixels / pixel_step, each way)"
+                ),
+            ));
+        }
+    }
+    let mc = &s.montecarlo;
+    for (k, n) in [
+        ("trials", mc.trials),
+        ("max_trials", mc.max_trials),
+        ("batch", mc.batch),
+    ] {
+        if n > MAX_TRIALS {
+            faults.push((
+                format!("montecarlo.{k}"),
+                format!("expected at most {MAX_TRIALS} trials, found {n}"),
+            ));
+        }
+    }
 }
 
 #[cfg(test)]

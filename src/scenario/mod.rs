@@ -11,7 +11,11 @@ mod rewrite;
 mod study;
 
 pub use error::ScenarioError;
-pub use load::{load_file, load_str, with_overrides};
+pub(crate) use load::validate;
+pub use load::{
+    MAX_LASER_RAYS, MAX_POSES, MAX_STEPS_PER_POSE, MAX_TRIALS, MAX_WHITE_LIGHT_PIXELS, load_file,
+    load_str, with_overrides,
+};
 pub use model::{
     Actuator, Antagonist, Base, FitMethod, Inclinometer, Instruments, Joint, Joints, LaserArm,
     LossKind, Phalanges, PhalanxGeometry, PhysicsSettings, Reconstruction, Scenario, Sweep, Table,

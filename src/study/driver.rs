@@ -183,7 +183,7 @@ mod tests {
             std_dev_mean_deg: PerPhalanx::from_fn(|p| Some(i as f64 + p.index() as f64)),
             std_dev_peak_deg: PerPhalanx::default(),
             r_squared: PerSource::default(),
-            reproduction: i % 3 == 0,
+            reproduction: i.is_multiple_of(3),
             failures: Vec::new(),
         }
     }
@@ -246,7 +246,7 @@ mod tests {
         };
         let whole = drive_study(&plan, Vec::new(), &MemorySink::new(), &fake).unwrap();
         let n = whole.records.len();
-        assert!(n % 4 == 0 && (8..=24).contains(&n), "{n}");
+        assert!(n.is_multiple_of(4) && (8..=24).contains(&n), "{n}");
         let report = whole.adaptive.as_ref().unwrap();
         assert_eq!(report.stopped_at_limit, !report.stable);
         // Resumed from a partial batch: the same records and the same decision.

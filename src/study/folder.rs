@@ -4,7 +4,7 @@
 //! caller, `summary.json`.
 
 use std::fs::OpenOptions;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -61,7 +61,7 @@ pub fn trials_path(dir: &Path) -> PathBuf {
 /// Reads `dir/study.json`.
 pub fn read_header(dir: &Path) -> Result<StudyHeader, StudyError> {
     let p = header_path(dir);
-    let bytes = std::fs::read(&p)
+    let bytes = crate::input::read(&p, crate::input::DOCUMENT)
         .map_err(|e| StudyError::Folder(format!("{}: cannot read: {e}", p.display())))?;
     serde_json::from_slice(&bytes).map_err(|e| {
         StudyError::Folder(format!(
@@ -75,9 +75,10 @@ pub fn read_header(dir: &Path) -> Result<StudyHeader, StudyError> {
 /// short by a kill and truncating the file to the complete lines.
 pub fn read_records(path: &Path) -> Result<Vec<TrialRecord>, StudyError> {
     let io = |e: std::io::Error| StudyError::Folder(format!("{}: {e}", path.display()));
-    let Ok(f) = std::fs::File::open(path) else {
+    if !path.exists() {
         return Ok(Vec::new());
-    };
+    }
+    let f = crate::input::open_regular(path, crate::input::RECORD_LINE).map_err(io)?;
     let mut records = Vec::new();
     let mut good = 0u64;
     let mut reader = std::io::BufReader::new(f);
@@ -85,11 +86,21 @@ pub fn read_records(path: &Path) -> Result<Vec<TrialRecord>, StudyError> {
     let mut number = 0usize;
     loop {
         line.clear();
-        let n = reader.read_line(&mut line).map_err(io)?;
+        let limit = crate::input::RECORD_LINE;
+        let n = (&mut reader)
+            .take(limit.bytes + 1)
+            .read_line(&mut line)
+            .map_err(io)?;
         if n == 0 {
             break;
         }
         number += 1;
+        if n as u64 > limit.bytes {
+            return Err(StudyError::Folder(format!(
+                "{}:{number}: expected a trial record of at most {limit}",
+                path.display()
+            )));
+        }
         if !line.ends_with('\n') {
             break; // cut short: the process died while writing it
         }
@@ -132,11 +143,13 @@ pub struct JsonlSink {
 }
 
 impl JsonlSink {
-    /// Opens `path` for appending (creating it).
+    /// Opens `path` for appending (creating it); a symbolic link there is not followed.
     pub fn append(path: &Path) -> Result<JsonlSink, StudyError> {
+        use std::os::unix::fs::OpenOptionsExt;
         let file = OpenOptions::new()
             .create(true)
             .append(true)
+            .custom_flags(libc::O_NOFOLLOW)
             .open(path)
             .map_err(|e| StudyError::Sink(format!("opening {}: {e}", path.display())))?;
         Ok(JsonlSink {

@@ -110,15 +110,18 @@ fn a_dataset_scored_with_the_builtin_estimates_reproduces_run() {
     let bad_path = tmp.path().join("bad.json");
     std::fs::write(&bad_path, bad.to_string()).unwrap();
     let out_dir = tmp.path().join("bad_scored");
-    let out = succeeds(digitus([
+    let out = digitus([
         "score",
         ds.to_str().unwrap(),
         "--estimates",
         bad_path.to_str().unwrap(),
         "--out",
         out_dir.to_str().unwrap(),
-    ]));
+    ]);
+    // Written, scored, and exit 1: some poses failed.
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
     let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("failed"), "{stderr}");
     assert!(stderr.contains("sonar"), "{stderr}");
     let r = report(&out_dir);
     let failure = |k: usize, src: &str| {
@@ -220,7 +223,8 @@ fn an_external_reconstructor_is_scored_like_the_builtin_and_fails_alone() {
         .env("FAIL", "1")
         .output()
         .unwrap();
-    succeeds(out);
+    // The failed poses make it exit 1, with the report written.
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
     let r = report(&failing);
     for src in ["laser", "white_light"] {
         let f = r["poses"][1]["sources"][src]["failure"].as_str().unwrap();

@@ -9,6 +9,7 @@ mod closed_stdout_ends_quietly;
 mod degenerate_poses_fail_alone;
 mod external_estimates_are_scored_like_run;
 mod gates_report_pass_fail_and_bad_input;
+mod hostile_input_is_refused_cleanly;
 mod instruments_see_the_finger_as_the_paper_describes;
 mod invalid_scenarios_are_rejected_with_key_and_line;
 mod laser_phalanx_axes_are_recovered;

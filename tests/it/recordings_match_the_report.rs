@@ -125,7 +125,12 @@ fn run_recording_holds_the_layout_and_report_values() {
     .stdout;
     let rrd = out.join("recording.rrd");
     assert!(String::from_utf8_lossy(&stdout).contains("recording.rrd"));
-    assert!(!out.join(".recording.rrd.partial").exists());
+    let partial: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert!(partial.is_empty(), "left behind: {partial:?}");
     let d = decode(&rrd, "motor_deg");
     assert!(d.has_footer, "the recording has no footer");
     assert!(complete(&rrd));
@@ -322,7 +327,8 @@ fn a_failed_run_keeps_a_complete_recording_and_no_temporary_files() {
     let left: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
+        // The folder's lock stays, by design (README: outputs); nothing else hidden may.
+        .filter(|n| n.starts_with('.') && n != ".digitus.lock")
         .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
     assert!(complete(&out.join("recording.rrd")));

@@ -45,6 +45,8 @@ fn main() -> Result<()> {
             "run",
             "--bench",
             "montecarlo",
+            "--bench",
+            "exchange",
         ])?,
         _ => bail!("usage: cargo xtask ci|test|bench"),
     }

@@ -1,0 +1,380 @@
+//! Hostile and careless input (issue 18), one test per class of defect: each ends with the
+//! documented exit code (2 bad input, 1 some poses failed) and a message naming the file or
+//! key, and none panics, hangs or allocates without bound.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+use wait_timeout::ChildExt;
+
+use crate::common::{bin, digitus, quick_with, root, succeeds};
+
+/// Runs digitus in `cwd`, killed (and the test failed) if it outlasts `limit`: a hang guard,
+/// far above what any of these commands takes.
+fn digitus_within(cwd: &Path, args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(bin())
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    match child.wait_timeout(limit).unwrap() {
+        Some(_) => child.wait_with_output().unwrap(),
+        None => {
+            let _ = child.kill();
+            panic!("digitus {args:?} hung for more than {limit:?}");
+        }
+    }
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn fails_with(o: &Output, code: i32, needles: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "expected `{n}` in: {e}");
+    }
+}
+
+/// Every value that is well-formed but impossible, or implies unbounded work, is refused by
+/// `validate` (and so by every command) with its key and its range, before any work.
+#[test]
+fn impossible_values_and_unbounded_work_are_refused_by_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "[phalanges.medial]\nlength_mm = 1e300",
+            "phalanges.medial.length_mm",
+        ),
+        (
+            "[phalanges.distal]\nmass_g = 1e-300",
+            "phalanges.distal.mass_g",
+        ),
+        (
+            "[actuator]\ntendon_stiffness_n_per_mm = 1e300",
+            "actuator.tendon_stiffness_n_per_mm",
+        ),
+        ("[physics]\ntimestep_ms = 1e-9", "physics.timestep_ms"),
+        ("[physics]\nramp_deg_per_s = 1e-9", "physics.ramp_deg_per_s"),
+        (
+            "[physics]\nsettle_steps = 4000000000\nmax_settle_steps = 4000000000",
+            "physics.settle_steps",
+        ),
+        (
+            "[sweep]\nstart_deg = -1e300\nstop_deg = 1e300",
+            "sweep.start_deg",
+        ),
+        (
+            "[variation]\nservo_error_deg = 1e300",
+            "variation.servo_error_deg",
+        ),
+        (
+            "[instruments.laser]\npasses = 1000000",
+            "instruments.laser.passes",
+        ),
+        (
+            "[instruments.laser]\nline_pitch_mm = 1e-9",
+            "instruments.laser.line_pitch_mm",
+        ),
+        (
+            "[instruments.white_light]\npixels = [100000, 100000]",
+            "instruments.white_light.pixels",
+        ),
+        (
+            "[reconstruct]\nexternal_timeout_s = 1e300",
+            "reconstruct.external_timeout_s",
+        ),
+        ("[montecarlo]\ntrials = 1000000000000", "montecarlo.trials"),
+    ];
+    for (i, &(extra, key)) in cases.iter().enumerate() {
+        let name = format!("bad{i}.toml");
+        let path = quick_with(dir.path(), &name, extra);
+        let o = digitus_within(
+            &root(),
+            &["validate", path.to_str().unwrap()],
+            Duration::from_secs(30),
+        );
+        fails_with(&o, 2, &[key, &name, "expected"]);
+    }
+}
+
+/// Special files and bases that are not scenarios are refused without being read.
+#[test]
+fn special_files_and_foreign_bases_are_refused_without_reading() {
+    let o = digitus_within(&root(), &["validate", "/dev/zero"], Duration::from_secs(30));
+    fails_with(&o, 2, &["/dev/zero", "character device"]);
+    let o = digitus_within(&root(), &["validate", "/tmp"], Duration::from_secs(30));
+    fails_with(&o, 2, &["/tmp", "directory"]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.toml");
+    std::fs::write(&p, "extends = \"/etc/passwd\"\n").unwrap();
+    let o = digitus_within(
+        &root(),
+        &["validate", p.to_str().unwrap()],
+        Duration::from_secs(30),
+    );
+    fails_with(&o, 2, &["s.toml", "extends", "ending in .toml"]);
+    assert!(
+        !stderr(&o).contains("root:"),
+        "the base's text is not quoted"
+    );
+    // A PLY that is a device fails its pose, named.
+    let o = digitus_within(
+        &root(),
+        &[
+            "reconstruct",
+            "--finger",
+            "scenarios/ci/quick.toml",
+            "--instrument",
+            "white_light",
+            "/dev/zero",
+        ],
+        Duration::from_secs(30),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("character device") || stderr(&o).contains("character device"));
+}
+
+/// `--threads` and `--trials` beyond any machine are usage errors, not a hang.
+#[test]
+fn thread_and_trial_counts_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["--threads", "100000"],
+        vec!["--trials", "2000000"],
+        vec!["--threads", "0"],
+    ] {
+        let mut a = vec!["montecarlo", "scenarios/ci/quick.toml", "--no-rrd", "--out"];
+        a.push(dir.path().to_str().unwrap());
+        a.extend(args.iter().copied());
+        let o = digitus_within(&root(), &a, Duration::from_secs(30));
+        fails_with(&o, 2, &[args[0], "expected"]);
+    }
+}
+
+/// A dataset's truth is checked against itself and its sweep before scoring; inclinometer rows
+/// must be finite and once per pose and mounting.
+#[test]
+fn a_tampered_dataset_is_refused_with_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("ds");
+    succeeds(digitus([
+        "dataset",
+        "scenarios/ci/quick.toml",
+        "--out",
+        ds.to_str().unwrap(),
+    ]));
+    let truth_path = ds.join("truth/truth.json");
+    let truth = std::fs::read_to_string(&truth_path).unwrap();
+    let est = dir.path().join("est.json");
+    std::fs::write(&est, r#"{"poses": []}"#).unwrap();
+    let score = |out: &str| {
+        digitus_within(
+            &root(),
+            &[
+                "score",
+                ds.to_str().unwrap(),
+                "--estimates",
+                est.to_str().unwrap(),
+                "--no-rrd",
+                "--out",
+                dir.path().join(out).to_str().unwrap(),
+            ],
+            Duration::from_secs(60),
+        )
+    };
+    // Fewer truth rows than poses (was an index out of bounds).
+    let mut v: serde_json::Value = serde_json::from_str(&truth).unwrap();
+    v["laser_joint_deg"].as_array_mut().unwrap().pop();
+    std::fs::write(&truth_path, v.to_string()).unwrap();
+    fails_with(&score("a"), 2, &["truth.json", "laser_joint_deg", "rows"]);
+    // A sweep edited inside it.
+    let mut v: serde_json::Value = serde_json::from_str(&truth).unwrap();
+    v["scenario"]["sweep"]["step_deg"] = serde_json::json!(-1.0);
+    std::fs::write(&truth_path, v.to_string()).unwrap();
+    fails_with(&score("b"), 2, &["truth.json", "sweep.step_deg"]);
+    let mut v: serde_json::Value = serde_json::from_str(&truth).unwrap();
+    v["scenario"]["sweep"]["step_deg"] = serde_json::json!(18.0);
+    std::fs::write(&truth_path, v.to_string()).unwrap();
+    fails_with(&score("c"), 2, &["truth.json", "motor_deg"]);
+    std::fs::write(&truth_path, &truth).unwrap();
+    // Inclinometer rows: NaN, then a duplicate.
+    let csv_path = ds.join("inclinometer.csv");
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let first = csv.lines().nth(1).unwrap().to_string();
+    let cells: Vec<&str> = first.split(',').collect();
+    let nan = csv.replacen(&first, &format!("{},{},NaN", cells[0], cells[1]), 1);
+    std::fs::write(&csv_path, nan).unwrap();
+    fails_with(&score("d"), 2, &["inclinometer.csv", "row 2", "finite"]);
+    std::fs::write(&csv_path, format!("{csv}{first}\n")).unwrap();
+    fails_with(
+        &score("e"),
+        2,
+        &["inclinometer.csv", "one reading per motor angle"],
+    );
+}
+
+/// Estimates with a degenerate axis or an absurd angle fail their pose with the reason, and a
+/// run or score where any pose failed exits 1 with everything written.
+#[test]
+fn degenerate_estimates_fail_their_pose_and_the_exit_code_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("ds");
+    succeeds(digitus([
+        "dataset",
+        "scenarios/ci/quick.toml",
+        "--out",
+        ds.to_str().unwrap(),
+    ]));
+    let est = dir.path().join("est.json");
+    let pose = |motor: u32, axes: &str, medial: &str| {
+        format!(
+            r#"{{"source":"laser","motor_deg":{motor},"joint_deg":{{"proximal":0,"medial":{medial},"distal":0}},"axes":{axes}}}"#
+        )
+    };
+    let unit = "[[1,0,0],[1,0,0],[1,0,0]]";
+    std::fs::write(
+        &est,
+        format!(
+            r#"{{"poses":[{},{},{}]}}"#,
+            pose(0, "[[0,0,0],[1,0,0],[1,0,0]]", "1"),
+            pose(36, "[[1e308,0,0],[1,0,0],[1,0,0]]", "1"),
+            pose(72, unit, "1e308")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("score");
+    let o = digitus_within(
+        &root(),
+        &[
+            "score",
+            ds.to_str().unwrap(),
+            "--estimates",
+            est.to_str().unwrap(),
+            "--no-rrd",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        Duration::from_secs(60),
+    );
+    fails_with(&o, 1, &["failed"]);
+    let report = std::fs::read_to_string(out.join("report.json")).unwrap();
+    for reason in [
+        "expected a direction of length",
+        "expected a joint angle within",
+    ] {
+        assert!(
+            report.contains(reason) || stderr(&o).contains(reason),
+            "{reason}"
+        );
+    }
+}
+
+/// A reconstructor whose child keeps the pipes open, one that prints without end, and one that
+/// fails: each fails its poses, the run ends, and the exit code is 1.
+#[test]
+fn runaway_reconstructors_are_ended_and_fail_their_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = quick_with(
+        dir.path(),
+        "s.toml",
+        "[sweep]\nstep_deg = 90.0\n[reconstruct]\nexternal_timeout_s = 5.0",
+    );
+    // Prints an estimate and exits, leaving a child that holds stdout for 10 minutes.
+    let lingering = dir.path().join("lingering.sh");
+    std::fs::write(
+        &lingering,
+        "sleep 600 &\necho '{\"joint_deg\":{\"proximal\":0,\"medial\":0,\"distal\":0}}'\n",
+    )
+    .unwrap();
+    for (program, reason) in [
+        (format!("sh {}", lingering.display()), ""),
+        // 20 MB on standard output.
+        (
+            "sh -c 'head -c 20000000 /dev/zero'".to_string(),
+            "printed more than 16 MiB",
+        ),
+        ("false".to_string(), "failed"),
+    ] {
+        let out = dir.path().join("out");
+        let o = digitus_within(
+            &root(),
+            &[
+                "run",
+                s.to_str().unwrap(),
+                "--no-rrd",
+                "--out",
+                out.to_str().unwrap(),
+                "--reconstructor",
+                &program,
+            ],
+            Duration::from_secs(120),
+        );
+        if reason.is_empty() {
+            succeeds(o);
+        } else {
+            fails_with(&o, 1, &["failed"]);
+            let report = std::fs::read_to_string(out.join("report.json")).unwrap();
+            assert!(report.contains(reason), "{reason}: {report}");
+        }
+    }
+}
+
+/// Outputs go only where asked: a planted symlink or a device is not written through, and a
+/// scenario's name cannot lead the default folder out of `out/`.
+#[test]
+fn outputs_never_follow_links_or_leave_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out_dir");
+    std::fs::create_dir(&out).unwrap();
+    let victim = dir.path().join("victim");
+    std::fs::write(&victim, "keep").unwrap();
+    std::os::unix::fs::symlink(&victim, out.join("report.json")).unwrap();
+    let o = digitus_within(
+        &root(),
+        &[
+            "run",
+            "scenarios/ci/quick.toml",
+            "--no-rrd",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        Duration::from_secs(120),
+    );
+    fails_with(&o, 1, &["report.json", "symbolic link"]);
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
+    let o = digitus_within(
+        &root(),
+        &["gate", "scenarios/ci/quick.toml", "--junit", "/dev/full"],
+        Duration::from_secs(30),
+    );
+    fails_with(&o, 2, &["/dev/full", "character device", "not replaced"]);
+    // A scenario named ../../escaped, run without --out from a scratch folder.
+    let cwd = dir.path().join("work");
+    std::fs::create_dir(&cwd).unwrap();
+    let s = quick_with(
+        dir.path(),
+        "named.toml",
+        "name = \"../../escaped\"\n[sweep]\nstep_deg = 90.0",
+    );
+    succeeds(digitus_within(
+        &cwd,
+        &["run", s.to_str().unwrap(), "--no-rrd"],
+        Duration::from_secs(120),
+    ));
+    assert!(!dir.path().join("escaped").exists());
+    assert!(!Path::new("/escaped").exists());
+    assert!(
+        cwd.join("out")
+            .join(".._.._escaped")
+            .join("report.json")
+            .exists()
+    );
+}
