@@ -340,6 +340,96 @@ pub fn read_inclinometer_csv(
 mod tests {
     use super::*;
 
+    /// A JSON value of any shape, a few levels deep, with the numbers a hostile file would use.
+    fn any_json() -> impl proptest::strategy::Strategy<Value = Value> {
+        use proptest::prelude::*;
+        let leaf = prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::Bool),
+            prop_oneof![
+                any::<f64>(),
+                Just(0.0),
+                Just(36.0),
+                Just(1e308),
+                Just(-1e308),
+                Just(5e-324)
+            ]
+            .prop_map(|x| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)),
+            "[a-z_]{0,12}".prop_map(Value::String),
+        ];
+        leaf.prop_recursive(4, 48, 6, |inner| {
+            prop_oneof![
+                proptest::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
+                proptest::collection::vec(
+                    (
+                        prop_oneof![
+                            Just("poses".to_string()),
+                            Just("source".to_string()),
+                            Just("laser".to_string()),
+                            Just("motor_deg".to_string()),
+                            Just("joint_deg".to_string()),
+                            Just("axes".to_string()),
+                            Just("medial".to_string()),
+                            "[a-z]{1,6}"
+                        ],
+                        inner
+                    ),
+                    0..6
+                )
+                .prop_map(|kv| Value::Object(kv.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest::proptest! {
+        /// Any bytes and any JSON shape: a document error or estimates, never a panic, and
+        /// every estimate read has finite angles within ±360° and sane axes.
+        #[test]
+        fn the_estimates_reader_never_panics_and_lets_no_bad_number_through(
+            bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..200),
+            doc in any_json(),
+        ) {
+            let motor = [0.0, 36.0, 72.0];
+            let _ = read_estimates(&bytes, "e.json", &motor);
+            let text = Value::Object(
+                [("poses".to_string(), Value::Array(vec![doc.clone(), doc]))]
+                    .into_iter()
+                    .collect(),
+            )
+            .to_string();
+            if let Ok(e) = read_estimates(text.as_bytes(), "e.json", &motor) {
+                for est in e.laser.iter().chain(&e.white_light).flatten() {
+                    proptest::prop_assert!(est.joint_deg.iter().all(|x| x.is_finite() && x.abs() <= 360.0));
+                    for a in est.axes.iter().flatten() {
+                        let n = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+                        proptest::prop_assert!(n.is_finite() && n > 0.0);
+                    }
+                }
+            }
+        }
+
+        /// The inclinometer table and a dataset's truth: any bytes give an error or a value.
+        #[test]
+        fn the_table_and_truth_readers_never_panic(
+            bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..300),
+            rows in proptest::collection::vec(("[-0-9.eE+naif]{0,8}", 0usize..4, "[-0-9.eENaif]{0,8}"), 0..8),
+        ) {
+            let motor = [0.0, 36.0, 72.0];
+            let _ = read_inclinometer_csv(&bytes, "i.csv", &motor);
+            let _ = DatasetTruth::read(&bytes, "truth.json");
+            let mut csv = INCLINOMETER_COLUMNS.join(",") + "\n";
+            for (m, k, v) in rows {
+                let mounting = ["proximal", "medial", "distal", "thumb"][k];
+                csv += &format!("{m},{mounting},{v}\n");
+            }
+            if let Ok(r) = read_inclinometer_csv(csv.as_bytes(), "i.csv", &motor) {
+                for v in r.values().flatten().flatten() {
+                    proptest::prop_assert!(v.is_finite() && v.abs() <= 360.0);
+                }
+            }
+        }
+    }
+
     #[test]
     fn inclinometer_csv_round_trips() {
         let motor = [0.0, 18.0, 36.0];

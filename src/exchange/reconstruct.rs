@@ -188,6 +188,43 @@ pub fn parse_reconstructor_output(stdout: &[u8]) -> Result<PoseEstimate, String>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::strategy::Strategy as _;
+
+    proptest::proptest! {
+        /// Whatever a reconstructor prints: an error or an estimate with finite angles within
+        /// ±360° and axes of sane length, never a panic.
+        #[test]
+        fn any_output_is_an_error_or_a_sane_estimate(
+            bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..200),
+            numbers in proptest::collection::vec(
+                proptest::prop_oneof![
+                    proptest::num::f64::ANY.prop_map(|x| format!("{x:e}")),
+                    proptest::strategy::Just("1e308".to_string()),
+                    proptest::strategy::Just("0".to_string()),
+                    proptest::strategy::Just("-0.5".to_string()),
+                    proptest::strategy::Just("\"x\"".to_string()),
+                    proptest::strategy::Just("null".to_string()),
+                ],
+                12,
+            ),
+            wrapped in proptest::bool::ANY,
+        ) {
+            let _ = parse_reconstructor_output(&bytes);
+            let n = &numbers;
+            let pose = format!(
+                r#"{{"joint_deg":{{"proximal":{},"medial":{},"distal":{}}},"axes":[[{},{},{}],[{},{},{}],{{"direction":[{},{},{}]}}]}}"#,
+                n[0], n[1], n[2], n[3], n[4], n[5], n[6], n[7], n[8], n[9], n[10], n[11]
+            );
+            let text = if wrapped { format!(r#"{{"poses":[{pose}]}}"#) } else { pose };
+            if let Ok(p) = parse_reconstructor_output(text.as_bytes()) {
+                proptest::prop_assert!(p.joint_deg.iter().all(|x| x.is_finite() && x.abs() <= 360.0));
+                for a in p.axes.iter().flatten() {
+                    let len = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    proptest::prop_assert!(AXIS_LENGTH.contains(&len));
+                }
+            }
+        }
+    }
 
     #[test]
     fn both_output_shapes_are_read_and_nonsense_is_named() {

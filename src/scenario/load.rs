@@ -1060,6 +1060,61 @@ fn work_bounds(s: &Scenario, faults: &mut Vec<(String, String)>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::strategy::Strategy as _;
+
+    fn paper_text() -> String {
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+        /// Any number of paper.toml replaced by any value a careless or hostile user might
+        /// type: the scenario loads, or the error names the file and a key; never a panic.
+        /// A scenario that loads has passed every range and work bound.
+        #[test]
+        fn any_value_in_paper_toml_loads_or_is_refused_by_key(
+            line in 0usize..400,
+            value in proptest::prop_oneof![
+                proptest::num::f64::ANY.prop_map(|x| format!("{x:e}")),
+                proptest::num::i64::ANY.prop_map(|x| x.to_string()),
+                proptest::strategy::Just("nan".to_string()),
+                proptest::strategy::Just("-inf".to_string()),
+                proptest::strategy::Just("1e300".to_string()),
+                proptest::strategy::Just("4000000000".to_string()),
+                proptest::strategy::Just("\"text\"".to_string()),
+                proptest::strategy::Just("[1, 2]".to_string()),
+                proptest::strategy::Just("{ a = 1 }".to_string()),
+            ],
+            junk in "[ -~]{0,40}",
+        ) {
+            let text = paper_text();
+            let lines: Vec<&str> = text.lines().collect();
+            let numeric: Vec<usize> = (0..lines.len())
+                .filter(|&i| {
+                    lines[i].split_once('=').is_some_and(|(_, v)| {
+                        let v = v.split('#').next().unwrap_or("").trim();
+                        !v.is_empty() && v.parse::<f64>().is_ok()
+                    })
+                })
+                .collect();
+            let i = numeric[line % numeric.len()];
+            let key = lines[i].split_once('=').unwrap().0;
+            let mut changed: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+            changed[i] = format!("{key}= {value}");
+            let file = Path::new("fuzz.toml");
+            match load_str(&changed.join("\n"), file) {
+                Ok(s) => proptest::prop_assert!(validate(&s).is_empty()),
+                Err(e) => {
+                    let m = e.to_string();
+                    proptest::prop_assert!(m.starts_with("fuzz.toml:"), "{m}");
+                    proptest::prop_assert!(e.key().is_some(), "{m}");
+                }
+            }
+            // Arbitrary text as a whole file.
+            let _ = load_str(&junk, file);
+        }
+    }
 
     #[test]
     fn line_column_counts_from_one() {
