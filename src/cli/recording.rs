@@ -104,6 +104,16 @@ static HANDLER: Once = Once::new();
 /// interrupt during the command's own final flush waits for it to end (footer and rename)
 /// instead of exiting half-way.
 static FINISHING: Mutex<()> = Mutex::new(());
+/// A partial file created before its recording became the active one: removed if the command
+/// ends (interrupted or failed) in between, so nothing half-written is left.
+static PENDING: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+/// Removes the pending partial file, if there is one.
+fn drop_pending() {
+    if let Some(p) = PENDING.lock().ok().and_then(|mut p| p.take()) {
+        let _ = std::fs::remove_file(p);
+    }
+}
 
 fn install_handler() {
     HANDLER.call_once(|| {
@@ -111,6 +121,7 @@ fn install_handler() {
         // install one only costs the footer of an interrupted recording.
         let _ = ctrlc::set_handler(|| {
             if !finish_active("interrupted") {
+                drop_pending();
                 eprintln!("interrupted");
             }
             std::process::exit(130);
@@ -144,6 +155,7 @@ fn finish_active(why: &str) -> bool {
 /// kept, footer and all.
 pub(crate) fn finish_abandoned() {
     finish_active("the command failed");
+    drop_pending();
 }
 
 /// A recording in progress; [`Recording::finish`] ends it.
@@ -225,6 +237,8 @@ impl Recording {
                 .map_err(other)?;
             let path = dir.join("recording.rrd");
             super::output::check_target(&path).map_err(other)?;
+            // From here on an interrupt finishes the recording or removes its partial file.
+            install_handler();
             // Created exclusively under a random name, kept (not removed on drop): it is
             // renamed to recording.rrd once its footer is written.
             let (f, partial) = super::output::temporary_beside(&path, ".partial")
@@ -234,6 +248,9 @@ impl Recording {
                 .keep()
                 .with_context(|| format!("keeping {}", dir.display()))
                 .map_err(other)?;
+            if let Ok(mut p) = PENDING.lock() {
+                *p = Some(partial.clone());
+            }
             let (sink, handle) =
                 digitus::report::rrd_writer(std::io::BufWriter::with_capacity(1 << 20, f))
                     .with_context(|| format!("writing {}", partial.display()))
@@ -255,6 +272,9 @@ impl Recording {
         *ACTIVE
             .lock()
             .map_err(|_| other(anyhow!("recording lock")))? = Some(active);
+        if let Ok(mut p) = PENDING.lock() {
+            *p = None;
+        }
         Ok(Some(Recording { streams }))
     }
 

@@ -271,6 +271,15 @@ fn interrupted_study_leaves_a_complete_recording() {
         );
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
+    // A second process on the same folder stops at once: the study holds its lock.
+    let second = common::digitus([
+        "run".as_ref(),
+        scenario.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(second.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&second.stderr).contains("another digitus process"));
     let kill = std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -332,4 +341,48 @@ fn a_failed_run_keeps_a_complete_recording_and_no_temporary_files() {
         .collect();
     assert!(left.is_empty(), "temporary files left: {left:?}");
     assert!(complete(&out.join("recording.rrd")));
+}
+
+/// Ctrl-C at any moment of a run, the final flush included: the process ends with 0 or 130,
+/// and what it leaves is a complete recording or none, never a partial file.
+#[test]
+fn a_run_interrupted_at_any_moment_leaves_a_complete_recording_or_none() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = quick_with(tmp.path(), "s.toml", "");
+    for k in 0..15u64 {
+        let out = tmp.path().join(format!("run{k}"));
+        let mut child = std::process::Command::new(common::bin())
+            .args(["run".as_ref(), scenario.as_os_str(), "--out".as_ref()])
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(100 + 100 * k));
+        let _ = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        // Before any recording starts, Ctrl-C's default action ends the process (SIGINT).
+        use std::os::unix::process::ExitStatusExt;
+        assert!(
+            matches!(status.code(), Some(0) | Some(130)) || status.signal() == Some(2),
+            "interrupt {k}: {status:?}"
+        );
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        assert!(
+            !names.iter().any(|n| n.ends_with(".partial")),
+            "interrupt {k} left {names:?}"
+        );
+        let rrd = out.join("recording.rrd");
+        if rrd.exists() {
+            assert!(complete(&rrd), "interrupt {k}: an incomplete recording");
+        }
+    }
 }
