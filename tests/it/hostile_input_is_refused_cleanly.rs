@@ -378,3 +378,38 @@ fn outputs_never_follow_links_or_leave_out() {
             .exists()
     );
 }
+
+/// `--resume` refuses records that are not its study's: another seed's trials copied in.
+#[test]
+fn resume_refuses_another_studys_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    let other = quick_with(dir.path(), "other.toml", "seed = 99");
+    let study = |scenario: &str, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "montecarlo",
+            scenario,
+            "--trials",
+            "3",
+            "--threads",
+            "2",
+            "--no-rrd",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        digitus_within(&root(), &args, Duration::from_secs(300))
+    };
+    succeeds(study("scenarios/ci/quick.toml", &a, &[]));
+    succeeds(study(other.to_str().unwrap(), &b, &[]));
+    let foreign = std::fs::read_to_string(a.join("trials.jsonl")).unwrap();
+    std::fs::write(b.join("trials.jsonl"), &foreign).unwrap();
+    let o = study(other.to_str().unwrap(), &b, &["--resume"]);
+    fails_with(&o, 2, &["trials.jsonl", "not a trial of this study"]);
+    // Nothing was truncated or rewritten.
+    assert_eq!(
+        std::fs::read_to_string(b.join("trials.jsonl")).unwrap(),
+        foreign
+    );
+}
