@@ -159,18 +159,24 @@ fn thread_and_trial_counts_are_bounded() {
     }
 }
 
-/// A dataset's truth is checked against itself and its sweep before scoring; inclinometer rows
-/// must be finite and once per pose and mounting.
-#[test]
-fn a_tampered_dataset_is_refused_with_file_and_key() {
-    let dir = tempfile::tempdir().unwrap();
-    let ds = dir.path().join("ds");
+/// `dir/ds`: a dataset of scenarios/ci/quick.toml.
+fn quick_dataset(dir: &Path) -> std::path::PathBuf {
+    let ds = dir.join("ds");
     succeeds(digitus([
         "dataset",
         "scenarios/ci/quick.toml",
         "--out",
         ds.to_str().unwrap(),
     ]));
+    ds
+}
+
+/// A dataset's truth is checked against itself and its sweep before scoring; inclinometer rows
+/// must be finite and once per pose and mounting.
+#[test]
+fn a_tampered_dataset_is_refused_with_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = quick_dataset(dir.path());
     let truth_path = ds.join("truth/truth.json");
     let truth = std::fs::read_to_string(&truth_path).unwrap();
     let est = dir.path().join("est.json");
@@ -226,13 +232,7 @@ fn a_tampered_dataset_is_refused_with_file_and_key() {
 #[test]
 fn degenerate_estimates_fail_their_pose_and_the_exit_code_says_so() {
     let dir = tempfile::tempdir().unwrap();
-    let ds = dir.path().join("ds");
-    succeeds(digitus([
-        "dataset",
-        "scenarios/ci/quick.toml",
-        "--out",
-        ds.to_str().unwrap(),
-    ]));
+    let ds = quick_dataset(dir.path());
     let est = dir.path().join("est.json");
     let pose = |motor: u32, axes: &str, medial: &str| {
         format!(
