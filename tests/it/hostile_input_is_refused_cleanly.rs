@@ -413,3 +413,29 @@ fn resume_refuses_another_studys_records() {
         foreign
     );
 }
+
+/// A write that fails part-way (here the file-size limit, `ulimit -f`, standing in for a full
+/// disk) fails the command with the file named and leaves no temporary file behind.
+#[test]
+fn a_failed_write_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let script = format!(
+        "ulimit -f 20; trap '' XFSZ; exec '{}' run scenarios/ci/quick.toml --no-rrd --out '{}'",
+        bin().display(),
+        out.display()
+    );
+    let o = Command::new("sh")
+        .args(["-c", &script])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    fails_with(&o, 1, &["writing", "File too large"]);
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') && n != ".digitus.lock")
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
