@@ -40,9 +40,11 @@ fn folder_of(path: &Path) -> anyhow::Result<&Path> {
 pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     check_target(path)?;
     let mut tmp = temporary_beside(path, ".tmp")?;
-    let written = tmp.write_all(contents).and_then(|()| tmp.flush());
+    // Through the file itself: tempfile's own writer adds the temporary path to its errors.
+    let file = tmp.as_file_mut();
+    let written = file.write_all(contents).and_then(|()| file.flush());
     // On failure the temporary file is removed when `tmp` drops.
-    written.with_context(|| format!("writing {}", tmp.path().display()))?;
+    written.with_context(|| format!("writing {}", path.display()))?;
     tmp.persist(path)
         .map_err(|e| e.error)
         .with_context(|| format!("writing {}", path.display()))?;

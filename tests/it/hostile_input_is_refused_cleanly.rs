@@ -431,6 +431,8 @@ fn a_failed_write_leaves_no_temporary_file() {
         .output()
         .unwrap();
     fails_with(&o, 1, &["writing", "File too large"]);
+    // The message names the file asked for, not the temporary one.
+    assert!(!stderr(&o).contains("/.report.json."), "{}", stderr(&o));
     let left: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())
