@@ -159,6 +159,23 @@ fn thread_and_trial_counts_are_bounded() {
     }
 }
 
+/// `digitus score DS --estimates EST --no-rrd --out OUT`.
+fn score(ds: &Path, est: &Path, out: &Path) -> Output {
+    digitus_within(
+        &root(),
+        &[
+            "score",
+            ds.to_str().unwrap(),
+            "--estimates",
+            est.to_str().unwrap(),
+            "--no-rrd",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        Duration::from_secs(60),
+    )
+}
+
 /// `dir/ds`: a dataset of scenarios/ci/quick.toml.
 fn quick_dataset(dir: &Path) -> std::path::PathBuf {
     let ds = dir.join("ds");
@@ -181,21 +198,7 @@ fn a_tampered_dataset_is_refused_with_file_and_key() {
     let truth = std::fs::read_to_string(&truth_path).unwrap();
     let est = dir.path().join("est.json");
     std::fs::write(&est, r#"{"poses": []}"#).unwrap();
-    let score = |out: &str| {
-        digitus_within(
-            &root(),
-            &[
-                "score",
-                ds.to_str().unwrap(),
-                "--estimates",
-                est.to_str().unwrap(),
-                "--no-rrd",
-                "--out",
-                dir.path().join(out).to_str().unwrap(),
-            ],
-            Duration::from_secs(60),
-        )
-    };
+    let score = |out: &str| score(&ds, &est, &dir.path().join(out));
     // Fewer truth rows than poses (was an index out of bounds).
     let mut v: serde_json::Value = serde_json::from_str(&truth).unwrap();
     v["laser_joint_deg"].as_array_mut().unwrap().pop();
@@ -251,19 +254,7 @@ fn degenerate_estimates_fail_their_pose_and_the_exit_code_says_so() {
     )
     .unwrap();
     let out = dir.path().join("score");
-    let o = digitus_within(
-        &root(),
-        &[
-            "score",
-            ds.to_str().unwrap(),
-            "--estimates",
-            est.to_str().unwrap(),
-            "--no-rrd",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        Duration::from_secs(60),
-    );
+    let o = score(&ds, &est, &out);
     fails_with(&o, 1, &["failed"]);
     let report = std::fs::read_to_string(out.join("report.json")).unwrap();
     for reason in [
