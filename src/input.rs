@@ -30,6 +30,12 @@ pub const PLY: Limit = Limit {
     what: "PLY cloud",
     bytes: 1024 * MIB,
 };
+/// A link's mesh (STL, OBJ, PLY with faces): 512 MiB is 10 million binary STL triangles;
+/// paper.toml's as-built links are about 80 000 each.
+pub const MESH: Limit = Limit {
+    what: "mesh",
+    bytes: 512 * MIB,
+};
 /// A JSON document read back: an estimates file, a dataset's truth or manifest, a study
 /// header (a paper.toml dataset's truth is about 30 kB).
 pub const DOCUMENT: Limit = Limit {

@@ -7,4 +7,7 @@ pub enum ExchangeError {
     /// A JSON or CSV document that is not what its reader expects.
     #[error("{file}: {message}")]
     Document { file: String, message: String },
+    /// A mesh file (STL, OBJ, PLY with faces) that cannot be read, or is not a closed surface.
+    #[error("{file}: {message}")]
+    Mesh { file: String, message: String },
 }

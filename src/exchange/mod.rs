@@ -10,6 +10,7 @@
 //! | a dataset's `manifest.json` and `truth/truth.json` | [`Manifest`], [`DatasetTruth`] |
 //! | an estimates file (`score --estimates`) | [`read_estimates`] |
 //! | `inclinometer.csv` | [`write_inclinometer_csv`], [`read_inclinometer_csv`] |
+//! | a link's mesh (`[phalanges.<name>] mesh`, `digitus mesh`): STL, OBJ, PLY with faces | [`TriangleMesh`], [`read_mesh`], [`write_stl`] |
 //! | `truth --json`, the scan's `FILE.truth.json` | [`TruthDocument`], [`ScanTruth`] |
 //!
 //! The run's own outputs (`report.json`, `summary.json`, `trials.jsonl`, `study.json`) are the
@@ -19,6 +20,7 @@
 mod dataset;
 mod error;
 mod json;
+mod mesh;
 mod ply;
 mod reconstruct;
 mod truth;
@@ -30,6 +32,7 @@ pub use dataset::{
 };
 pub use error::ExchangeError;
 pub use json::{to_sorted_json, to_sorted_json_pretty};
+pub use mesh::{MeshFormat, TriangleMesh, check_mesh, read_mesh, write_stl};
 pub use ply::{PlyCloud, PlyEncoding, read_ply, write_ply};
 pub use reconstruct::{
     AxisDocument, Geometry, PoseDocument, ReconstructDocument, joint_deg_of,

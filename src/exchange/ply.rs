@@ -557,6 +557,102 @@ fn read_vertices(element: &Element, body: &mut Body, cloud: &mut PlyCloud) -> Re
     Ok(())
 }
 
+/// A PLY mesh's vertices (`x y z`, mm) and triangles: the `vertex` element and a `face`
+/// element with a `vertex_indices` (or `vertex_index`) list; polygons of more than three
+/// corners are split into a fan. Other elements and properties are skipped. Errors are the
+/// message alone; [`super::read_mesh`] adds the file.
+pub(super) fn read_ply_faces(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+    let (header, body) = parse_header(bytes)?;
+    let mut body = Body {
+        bytes: &bytes[body..],
+        at: 0,
+        format: header.format,
+    };
+    let mut cloud = None;
+    let mut triangles = None;
+    for element in &header.elements {
+        let most = most_elements(element, body.format, body.left());
+        if element.count > most {
+            return Err(format!(
+                "the header declares {} `{}` elements, but the {} bytes after it hold at most {most}",
+                element.count,
+                element.name,
+                body.left(),
+            ));
+        }
+        match element.name.as_str() {
+            "vertex" => {
+                let mut c = PlyCloud::default();
+                read_vertices(element, &mut body, &mut c)?;
+                cloud = Some(c);
+            }
+            "face" => triangles = Some(read_faces(element, &mut body)?),
+            _ => {
+                for i in 0..element.count {
+                    for prop in &element.properties {
+                        body.skip(prop)
+                            .map_err(|m| format!("{} {i}: {m}", element.name))?;
+                    }
+                }
+            }
+        }
+    }
+    let Some(cloud) = cloud else {
+        return Err("no `vertex` element".into());
+    };
+    let Some(triangles) = triangles else {
+        return Err("no `face` element: a point cloud, not a mesh".into());
+    };
+    Ok((cloud.points, triangles))
+}
+
+fn read_faces(element: &Element, body: &mut Body) -> Result<Vec<[u32; 3]>, String> {
+    let Some(list) = element
+        .properties
+        .iter()
+        .position(|p| p.name == "vertex_indices" || p.name == "vertex_index")
+    else {
+        return Err("the face element has no `vertex_indices` list".into());
+    };
+    let PropKind::List(count_type, item_type) = element.properties[list].kind else {
+        return Err("face property `vertex_indices`: expected a list, found a scalar".into());
+    };
+    let mut triangles = Vec::with_capacity(element.count);
+    let mut corners = Vec::new();
+    for f in 0..element.count {
+        for (k, p) in element.properties.iter().enumerate() {
+            if k != list {
+                body.skip(p).map_err(|m| format!("face {f}: {m}"))?;
+                continue;
+            }
+            let n = body
+                .value(count_type)
+                .map_err(|m| format!("face {f}: {m}"))?;
+            if !(n >= 3.0 && n.fract() == 0.0 && n <= body.left() as f64 + 1.0) {
+                return Err(format!(
+                    "face {f}: expected a polygon of at least 3 corners, found {n}"
+                ));
+            }
+            corners.clear();
+            for _ in 0..n as usize {
+                let i = body
+                    .value(item_type)
+                    .map_err(|m| format!("face {f}: {m}"))?;
+                if !(i >= 0.0 && i.fract() == 0.0 && i <= u32::MAX as f64) {
+                    return Err(format!(
+                        "face {f}: expected a vertex index (a whole number ≥ 0), found {i}"
+                    ));
+                }
+                corners.push(i as u32);
+            }
+            for k in 1..corners.len() - 1 {
+                triangles.push([corners[0], corners[k], corners[k + 1]]);
+            }
+        }
+    }
+    Ok(triangles)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

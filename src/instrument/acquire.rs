@@ -11,6 +11,7 @@ use crate::scenario::Scenario;
 use super::error::InstrumentError;
 use super::frame::InstrumentFrame;
 use super::laser::{LaserScan, scan_laser, scan_laser_points};
+use super::link::Links;
 use super::scene::Scene;
 use super::white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
 
@@ -70,6 +71,7 @@ fn acquire<T: Send>(
 ) -> Result<(TruthSweep, Vec<T>), InstrumentError> {
     let m = Mechanism::from_scenario(s);
     let truth = simulate_sweep(s, &RunConditions::draw(s, seed, name))?;
+    let links = Links::from_scenario(s, seed);
     let all: Vec<usize> = (0..truth.poses.len()).collect();
     let purpose = format!("instrument/{name}/noise");
     let scans = poses
@@ -86,7 +88,7 @@ fn acquire<T: Send>(
                         truth.poses.len()
                     ),
                 })?;
-            let scene = Scene::new(&m, pose, Some(s.instruments.table.offset_mm));
+            let scene = Scene::with_links(&m, &links, pose, Some(s.instruments.table.offset_mm));
             let mut r = rng::stream(seed, &purpose, k as u64);
             scan(&scene, &mut r)
         })

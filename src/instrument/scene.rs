@@ -1,7 +1,8 @@
-//! The posed finger as the instruments see it: the three phalanx cylinders and the base (the
+//! The posed finger as the instruments see it: the three phalanges and the base (the
 //! mechanism's lengths and radii, placed at the link poses the physics stage left) and the
-//! table as a plane. Rays are tested against the five shapes directly: with so few shapes a BVH would
-//! only add work.
+//! table as a plane. A phalanx is its nominal cylinder, cast in closed form, or its as-built
+//! mesh (`link.rs`), cast through a BVH in the link frame. The five bodies are tested one by
+//! one: with so few, a BVH over the bodies would only add work.
 //!
 //! The ray–cylinder test is written out analytically rather than calling parry's
 //! `cast_ray_and_get_normal`: measured on this machine, parry's general cylinder cast gave
@@ -16,6 +17,10 @@ use glam::DVec3;
 use rapier3d_f64::math::Pose;
 use wide::f64x4;
 
+use std::sync::Arc;
+
+use super::link::{LinkBody, LinkFrame, Links};
+use crate::Phalanx;
 use crate::physics::{Mechanism, TruthPose};
 
 /// What a ray hit.
@@ -234,8 +239,43 @@ impl Capped {
     }
 }
 
+/// A body's surface: a capped cylinder in closed form, or a link's mesh placed at its pose.
+enum Shape {
+    Cylinder(Capped),
+    Mesh {
+        body: Arc<LinkBody>,
+        frame: LinkFrame,
+        /// The nominal cylinder, for the containment test of a scanner head.
+        nominal: Capped,
+    },
+}
+
+impl Shape {
+    fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
+        match self {
+            Shape::Cylinder(c) => c.cast(o, d, max),
+            Shape::Mesh { body, frame, .. } => body
+                .cast(frame.to_link(o), frame.dir_to_link(d), max)
+                .map(|(t, n)| (t, frame.dir_to_base(n))),
+        }
+    }
+
+    /// Whether `p` is inside: the cylinder exactly; a mesh's link by its bounds in the link
+    /// frame or its nominal cylinder (conservative: a head there is taken to be inside).
+    fn contains(&self, p: DVec3) -> bool {
+        match self {
+            Shape::Cylinder(c) => c.contains(p),
+            Shape::Mesh {
+                body,
+                frame,
+                nominal,
+            } => nominal.contains(p) || body.bounds_contain(frame.to_link(p)),
+        }
+    }
+}
+
 pub struct Scene {
-    shapes: Vec<(Body, Capped)>,
+    shapes: Vec<(Body, Shape)>,
     /// The table plane z = −offset, facing +z.
     table_z: Option<f64>,
     pub axes: [PhalanxAxis; 3],
@@ -258,6 +298,17 @@ impl Scene {
     /// The finger of `mech` at `pose`, with the table plane `table_offset_mm` behind the
     /// flexion plane (at z = −offset in the base frame, facing +z); no table if `None`.
     pub fn new(mech: &Mechanism, pose: &TruthPose, table_offset_mm: Option<f64>) -> Scene {
+        Scene::with_links(mech, &Links::nominal(), pose, table_offset_mm)
+    }
+
+    /// [`Scene::new`] with the links as built: each mesh of `links` placed at its link's pose
+    /// (origin on the proximal pin, x along the link), the others nominal cylinders.
+    pub fn with_links(
+        mech: &Mechanism,
+        links: &Links,
+        pose: &TruthPose,
+        table_offset_mm: Option<f64>,
+    ) -> Scene {
         let axes: [PhalanxAxis; 3] = std::array::from_fn(|j| {
             let start = pose.links[j].hinge * 1e3;
             let dir = pose.links[j].axis.normalize();
@@ -268,8 +319,17 @@ impl Scene {
             }
         });
         let mut shapes = Vec::with_capacity(4);
-        for (j, a) in axes.iter().enumerate() {
-            shapes.push((Body::phalanx(j), Capped::new(a.start, a.end, a.radius)));
+        for (p, a) in Phalanx::ALL.iter().zip(&axes) {
+            let nominal = Capped::new(a.start, a.end, a.radius);
+            let shape = match &links.bodies[*p] {
+                None => Shape::Cylinder(nominal),
+                Some(body) => Shape::Mesh {
+                    body: body.clone(),
+                    frame: LinkFrame::new(a.start, a.end - a.start),
+                    nominal,
+                },
+            };
+            shapes.push((Body::phalanx(p.index()), shape));
         }
         let base_len = mech.base_length * 1e3;
         let base_axis = PhalanxAxis {
@@ -279,7 +339,11 @@ impl Scene {
         };
         shapes.push((
             Body::Base,
-            Capped::new(base_axis.start, base_axis.end, base_axis.radius),
+            Shape::Cylinder(Capped::new(
+                base_axis.start,
+                base_axis.end,
+                base_axis.radius,
+            )),
         ));
         Scene {
             shapes,
@@ -339,7 +403,26 @@ impl Scene {
         let mut normal = [f64x4::ZERO; 3];
         let mut body: [Option<Body>; 4] = [None; 4];
         for (b, shape) in &self.shapes {
-            let (hit, t, n) = shape.cast4(&rays, limit);
+            let (hit, t, n) = match shape {
+                Shape::Cylinder(c) => c.cast4(&rays, limit),
+                Shape::Mesh { .. } => {
+                    // A mesh is cast lane by lane: the BVH walk branches per ray.
+                    let lim = limit.to_array();
+                    let one: [Option<(f64, DVec3)>; 4] =
+                        std::array::from_fn(|k| shape.cast(origins[k], dirs[k], lim[k]));
+                    let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+                    let all = f64::from_bits(u64::MAX);
+                    (
+                        lane(&|k| if one[k].is_some() { all } else { 0.0 }),
+                        lane(&|k| one[k].map_or(0.0, |h| h.0)),
+                        [
+                            lane(&|k| one[k].map_or(0.0, |h| h.1.x)),
+                            lane(&|k| one[k].map_or(0.0, |h| h.1.y)),
+                            lane(&|k| one[k].map_or(0.0, |h| h.1.z)),
+                        ],
+                    )
+                }
+            };
             if !hit.any() {
                 continue;
             }

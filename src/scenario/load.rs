@@ -20,9 +20,15 @@ const MAX_EXTENDS: usize = 8;
 pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
     let mut layers = Vec::new();
     read_layers(path, &mut layers)?;
+    let files: Vec<(&Path, &str)> = layers
+        .iter()
+        .map(|(f, t, _)| (f.as_path(), t.as_str()))
+        .collect();
     if layers.len() == 1 {
         let (file, text, _) = &layers[0];
-        return load_str(text, file);
+        let mut s = parse_str(text, file)?;
+        attach_meshes(&mut s, &files)?;
+        return Ok(s);
     }
     let mut merged = toml::Table::new();
     for (_, _, table) in layers.iter().rev() {
@@ -35,7 +41,104 @@ pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
         key: "<document>".into(),
         message: e.to_string(),
     })?;
-    load_text(&text, path).map_err(|e| relocate(e, &layers))
+    let mut s = load_text(&text, path).map_err(|e| relocate(e, &layers))?;
+    attach_meshes(&mut s, &files)?;
+    Ok(s)
+}
+
+/// The most triangles a link's mesh may have (paper.toml's as-built links have about 80 000).
+pub const MAX_MESH_TRIANGLES: usize = 5_000_000;
+
+/// Reads each phalanx's `mesh`, its path relative to the layer (of `layers`, the file first)
+/// that sets it, and checks that it is a closed surface of about the link's size in mm.
+fn attach_meshes(s: &mut Scenario, layers: &[(&Path, &str)]) -> Result<(), ScenarioError> {
+    for p in Phalanx::ALL {
+        let key = format!("phalanges.{p}.mesh");
+        let nominal = s.phalanges[p].clone();
+        let Some(mesh) = s.phalanges[p].mesh.as_mut() else {
+            continue;
+        };
+        let set_in = layers
+            .iter()
+            .find(|(_, t)| {
+                span_of_key(t, &key)
+                    .is_some_and(|span| key_at(t, &span).is_some_and(|k| is_key(&k, &key)))
+            })
+            .unwrap_or(&layers[0]);
+        let (file, text) = *set_in;
+        let invalid = |message: String| {
+            let span = span_of_key(text, &key).unwrap_or(0..0);
+            let (line, column) = line_column(text, span.start);
+            ScenarioError::Invalid {
+                file: file.to_path_buf(),
+                line,
+                column,
+                key: key.clone(),
+                message,
+            }
+        };
+        let path = file.parent().unwrap_or(Path::new(".")).join(&mesh.path);
+        let shown = path.display().to_string();
+        let bytes = crate::input::read(&path, crate::input::MESH)
+            .map_err(|e| invalid(format!("{shown}: cannot read: {e}")))?;
+        let triangles =
+            crate::exchange::read_mesh(&bytes, &shown).map_err(|e| invalid(e.to_string()))?;
+        plausible_mesh(&triangles, &nominal).map_err(|m| invalid(format!("{shown}: {m}")))?;
+        mesh.path = path;
+        mesh.triangles = Some(std::sync::Arc::new(triangles));
+    }
+    Ok(())
+}
+
+/// Whether a link mesh is about the size of its nominal link, in mm, in the link frame, and
+/// wound outwards. The bounds are wide: a knuckle may reach a radius past each pin, a feature
+/// may stand out; a mesh in metres or inches, or placed elsewhere, does not pass.
+fn plausible_mesh(
+    m: &crate::exchange::TriangleMesh,
+    nominal: &super::model::PhalanxGeometry,
+) -> Result<(), String> {
+    if m.triangles.len() > MAX_MESH_TRIANGLES {
+        return Err(format!(
+            "{} triangles, expected at most {MAX_MESH_TRIANGLES}",
+            m.triangles.len()
+        ));
+    }
+    let (lo, hi) = m.bounds();
+    let (l, r) = (nominal.length_mm, nominal.radius_mm);
+    let span = hi[0] - lo[0];
+    let expected = format!(
+        "expected mm in the link frame (x from the proximal pin at 0 to the next at {l} mm, radius about {r} mm)"
+    );
+    if !(0.5 * l..=l + 4.0 * r).contains(&span) || lo[0] > 0.25 * l || hi[0] < 0.75 * l {
+        return Err(format!(
+            "implausibly scaled or placed: x spans {:.4}–{:.4} mm; {expected}",
+            lo[0], hi[0]
+        ));
+    }
+    for a in [1, 2] {
+        let reach = lo[a].abs().max(hi[a].abs());
+        if !(0.25 * r..=4.0 * r).contains(&reach) || lo[a] > 0.0 || hi[a] < 0.0 {
+            return Err(format!(
+                "implausibly scaled or placed: {} spans {:.4}–{:.4} mm; {expected}",
+                ["x", "y", "z"][a],
+                lo[a],
+                hi[a]
+            ));
+        }
+    }
+    let v = m.volume();
+    let cylinder = std::f64::consts::PI * r * r * l;
+    if v <= 0.0 {
+        return Err(format!(
+            "inside out: its triangles wind inwards (volume {v:.4} mm³); expected them counter-clockwise seen from outside"
+        ));
+    }
+    if !(0.2 * cylinder..=5.0 * cylinder).contains(&v) {
+        return Err(format!(
+            "implausible volume {v:.1} mm³ against the nominal cylinder's {cylinder:.1} mm³; {expected}"
+        ));
+    }
+    Ok(())
 }
 
 /// The file and its bases, the file first; each as (path, text, table without `extends`).
@@ -173,15 +276,27 @@ pub fn with_overrides(s: &Scenario, overrides: &[(String, f64)]) -> Result<Scena
             _ => return Err(format!("{key}: expected the key of a number")),
         };
     }
-    let out: Scenario = v.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+    let mut out: Scenario = v.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+    // The meshes were read once; a grid point changes numbers only.
+    for p in Phalanx::ALL {
+        out.phalanges[p].mesh = s.phalanges[p].mesh.clone();
+    }
     if let Some((key, message)) = validate(&out).into_iter().next() {
         return Err(format!("{key}: {message}"));
     }
     Ok(out)
 }
 
-/// Parses and validates scenario text; `file` is used in error messages only.
+/// Parses and validates scenario text; `file` names it in error messages, and a phalanx's
+/// `mesh` path is read relative to it.
 pub fn load_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
+    let mut s = parse_str(text, file)?;
+    attach_meshes(&mut s, &[(file, text)])?;
+    Ok(s)
+}
+
+/// [`load_str`] without reading the meshes.
+fn parse_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
     load_text(text, file).map_err(|e| match e {
         ScenarioError::Invalid {
             file, key, message, ..
@@ -815,8 +930,199 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
         ));
     }
     physical_ranges(s, &mut faults);
+    as_built_ranges(s, &mut faults);
     work_bounds(s, &mut faults);
     faults
+}
+
+/// The as-built features: finite, and small enough against the nominal link that the surface
+/// stays one closed, star-shaped body about its centre line (every bound is an assumption of
+/// digitus, not a figure of a standard: a feature half the radius deep is no longer a
+/// deviation).
+fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    for p in Phalanx::ALL {
+        let g = &s.phalanges[p];
+        let a = &g.as_built;
+        let (l, r) = (g.length_mm, g.radius_mm);
+        let key = |k: &str| format!("phalanges.{p}.as_built.{k}");
+        let mut within = |k: &str, v: f64, lo: f64, hi: f64, what: &str| {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                faults.push((
+                    key(k),
+                    format!("expected {lo:.4}–{hi:.4} mm ({what}), found {v}"),
+                ));
+            }
+        };
+        within(
+            "radius_error_mm",
+            a.radius_error_mm,
+            -0.25 * r,
+            0.25 * r,
+            "within a quarter of the radius",
+        );
+        within(
+            "taper_mm",
+            a.taper_mm,
+            -0.25 * r,
+            0.25 * r,
+            "within a quarter of the radius",
+        );
+        within(
+            "ovality_mm",
+            a.ovality_mm,
+            0.0,
+            0.25 * r,
+            "0 to a quarter of the radius",
+        );
+        within(
+            "bow_mm",
+            a.bow_mm,
+            -0.25 * r,
+            0.25 * r,
+            "within a quarter of the radius",
+        );
+        within(
+            "groove_width_mm",
+            a.groove_width_mm,
+            0.0,
+            r,
+            "0 to the radius",
+        );
+        within(
+            "groove_depth_mm",
+            a.groove_depth_mm,
+            0.0,
+            0.25 * r,
+            "0 to a quarter of the radius",
+        );
+        within(
+            "groove_inset_mm",
+            a.groove_inset_mm,
+            0.0,
+            0.5 * l,
+            "0 to half the length",
+        );
+        within(
+            "knuckle_radius_mm",
+            a.knuckle_radius_mm,
+            0.0,
+            2.0 * r,
+            "0 to twice the radius",
+        );
+        within(
+            "waviness_mm",
+            a.waviness_mm,
+            0.0,
+            0.05 * r,
+            "0 to a twentieth of the radius",
+        );
+        within(
+            "form_error_rms_mm",
+            a.form_error_rms_mm,
+            0.0,
+            0.05 * r,
+            "0 to a twentieth of the radius",
+        );
+        for (k, v) in [
+            ("ovality_azimuth_deg", a.ovality_azimuth_deg),
+            ("bow_azimuth_deg", a.bow_azimuth_deg),
+        ] {
+            if !(v.is_finite() && v.abs() <= 360.0) {
+                faults.push((
+                    key(k),
+                    format!("expected an azimuth within ±360°, found {v}"),
+                ));
+            }
+        }
+        if a.knuckle_radius_mm > 0.0 && a.knuckle_radius_mm < 0.5 * r {
+            faults.push((
+                key("knuckle_radius_mm"),
+                format!(
+                    "expected 0 (square ends) or at least half the radius ({:.4} mm), found {}",
+                    0.5 * r,
+                    a.knuckle_radius_mm
+                ),
+            ));
+        }
+        let edge = a.edge_mm();
+        if !(a.tessellation_mm == 0.0 || (0.02..=2.0).contains(&a.tessellation_mm)) {
+            faults.push((
+                key("tessellation_mm"),
+                format!(
+                    "expected 0 (0.25 mm) or 0.02–2 mm, found {}",
+                    a.tessellation_mm
+                ),
+            ));
+        }
+        if a.waviness_mm > 0.0
+            && !(a.waviness_pitch_mm.is_finite() && a.waviness_pitch_mm >= 2.0 * edge)
+        {
+            faults.push((
+                key("waviness_pitch_mm"),
+                format!(
+                    "expected a pitch of at least two tessellation edges ({:.4} mm) for a waviness of {} mm, found {}",
+                    2.0 * edge,
+                    a.waviness_mm,
+                    a.waviness_pitch_mm
+                ),
+            ));
+        }
+        if a.form_error_rms_mm > 0.0
+            && !(a.form_error_correlation_mm.is_finite()
+                && (2.0 * edge..=10.0 * l).contains(&a.form_error_correlation_mm))
+        {
+            faults.push((
+                key("form_error_correlation_mm"),
+                format!(
+                    "expected a correlation length of {:.4}–{:.4} mm (two tessellation edges to ten lengths) for a form error of {} mm, found {}",
+                    2.0 * edge,
+                    10.0 * l,
+                    a.form_error_rms_mm,
+                    a.form_error_correlation_mm
+                ),
+            ));
+        }
+        for (i, f) in a.flats.iter().enumerate() {
+            let k = |n: &str| key(&format!("flats.{i}.{n}"));
+            if !(f.depth_mm.is_finite() && f.depth_mm > 0.0 && f.depth_mm <= 0.5 * r) {
+                faults.push((
+                    k("depth_mm"),
+                    format!(
+                        "expected 0–{:.4} mm (half the radius), found {}",
+                        0.5 * r,
+                        f.depth_mm
+                    ),
+                ));
+            }
+            if !(f.azimuth_deg.is_finite() && f.azimuth_deg.abs() <= 360.0) {
+                faults.push((
+                    k("azimuth_deg"),
+                    format!("expected an azimuth within ±360°, found {}", f.azimuth_deg),
+                ));
+            }
+            let reach = -a.knuckle_radius_mm..=l + a.knuckle_radius_mm;
+            if !(f.from_mm.is_finite()
+                && f.to_mm.is_finite()
+                && f.from_mm < f.to_mm
+                && reach.contains(&f.from_mm)
+                && reach.contains(&f.to_mm))
+            {
+                faults.push((
+                    k("from_mm|to_mm"),
+                    format!(
+                        "expected from_mm < to_mm within the link ({:.4}–{:.4} mm, knuckles included), found {}–{}",
+                        reach.start(), reach.end(), f.from_mm, f.to_mm
+                    ),
+                ));
+            }
+        }
+        if g.mesh.is_some() && !a.is_nominal() {
+            faults.push((
+                format!("phalanges.{p}.mesh|phalanges.{p}.as_built"),
+                "expected either a mesh or as-built features, not both: a mesh is the link as built".into(),
+            ));
+        }
+    }
 }
 
 /// Values that are well-formed but not a finger on a bench: each key's range is wide (most are

@@ -17,9 +17,9 @@ pub use load::{
     load_str, with_overrides,
 };
 pub use model::{
-    Actuator, Antagonist, Base, FitMethod, Inclinometer, Instruments, Joint, Joints, LaserArm,
-    LossKind, Phalanges, PhalanxGeometry, PhysicsSettings, Reconstruction, Scenario, Sweep, Table,
-    Variation, WhiteLight,
+    Actuator, Antagonist, AsBuilt, Base, FitMethod, Flat, Inclinometer, Instruments, Joint, Joints,
+    LaserArm, LinkAxis, LinkMesh, LossKind, Phalanges, PhalanxGeometry, PhysicsSettings,
+    Reconstruction, Scenario, Sweep, Table, Variation, WhiteLight,
 };
 pub use rewrite::rewrite;
 pub use study::{Gates, MonteCarlo, MonteCarloGates, ParameterSweep, PhalanxBounds, SourceBounds};

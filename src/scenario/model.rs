@@ -67,6 +67,128 @@ pub struct PhalanxGeometry {
     pub radius_mm: f64,
     /// Mass. Paper §1: each phalanx weighs 5–10 g.
     pub mass_g: f64,
+    /// How the link was really made, where it is not the nominal cylinder: what the scanners
+    /// see. The reconstruction is never told. Absent: the nominal cylinder.
+    #[serde(default, skip_serializing_if = "AsBuilt::is_nominal")]
+    pub as_built: AsBuilt,
+    /// A user's mesh of the link (STL binary or ASCII, OBJ, PLY with faces; mm), path relative
+    /// to the scenario file that names it, in the link frame: origin on the proximal pin axis,
+    /// x towards the next pin (the fingertip for the distal phalanx), z along the pin axis with
+    /// positive flexion turning x towards y, so y points to the palm. Replaces `as_built`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<LinkMesh>,
+}
+
+/// A link's mesh file as the scenario names it, and its triangles once loaded.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(from = "std::path::PathBuf", into = "std::path::PathBuf")]
+pub struct LinkMesh {
+    /// As written in the scenario until loaded, then resolved against the file that names it.
+    pub path: std::path::PathBuf,
+    /// The triangles: read and checked by the loader (`scenario::load_file`).
+    pub triangles: Option<std::sync::Arc<crate::exchange::TriangleMesh>>,
+}
+
+impl From<std::path::PathBuf> for LinkMesh {
+    fn from(path: std::path::PathBuf) -> Self {
+        LinkMesh {
+            path,
+            triangles: None,
+        }
+    }
+}
+
+impl From<LinkMesh> for std::path::PathBuf {
+    fn from(m: LinkMesh) -> Self {
+        m.path
+    }
+}
+
+/// The direction printed layers stack along, in the link frame (see [`AsBuilt`]).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkAxis {
+    /// Along the link (layers are rings around it).
+    X,
+    /// Palmar–dorsal.
+    Y,
+    /// Along the pin axis: a link printed lying on its side, the usual way for a finger.
+    #[default]
+    Z,
+}
+
+/// A flat cut into the link: a plane at `depth_mm` inside the nominal surface, facing
+/// `azimuth_deg`, over `from_mm`–`to_mm` along x (beyond 0 or the length: the knuckles).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Flat {
+    /// Direction the flat faces, about x from +y (palmar) towards +z.
+    pub azimuth_deg: f64,
+    pub depth_mm: f64,
+    pub from_mm: f64,
+    pub to_mm: f64,
+}
+
+/// The as-built link, feature by feature, in the link frame (see [`PhalanxGeometry::mesh`]);
+/// azimuths are about x from +y (palmar) towards +z. Every default is the nominal cylinder
+/// (zero); the figures of a printed finger are in `scenarios/paper.toml`, each an assumption.
+/// The surface is r(x, azimuth) about a centre line, tessellated every `tessellation_mm`.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AsBuilt {
+    /// Radius minus the nominal radius, all along.
+    pub radius_error_mm: f64,
+    /// Radius at the distal end minus radius at the proximal pin.
+    pub taper_mm: f64,
+    /// Largest minus smallest radius of the cross-section (an elliptic section).
+    pub ovality_mm: f64,
+    /// Azimuth of the largest radius.
+    pub ovality_azimuth_deg: f64,
+    /// Sagitta of a bowed centre line at mid-length (a parabola through both ends).
+    pub bow_mm: f64,
+    /// Direction the centre line bows towards.
+    pub bow_azimuth_deg: f64,
+    /// Flat faces: cheeks of a clevis, a seat for the inclinometer, a cut print bed side.
+    pub flats: Vec<Flat>,
+    /// Width of the open palmar channel the actuator tendon runs in (0: none); at azimuth 0.
+    pub groove_width_mm: f64,
+    /// Depth of that channel (a round-bottomed profile, deepest at its centre line).
+    pub groove_depth_mm: f64,
+    /// How far the channel stops short of each end: where the tendon enters and exits the
+    /// link's bore.
+    pub groove_inset_mm: f64,
+    /// Radius of the knuckles: each end rounded about its pin axis (z), the link reaching
+    /// that far past its pin (0: square ends at the pins, the nominal cylinder's).
+    pub knuckle_radius_mm: f64,
+    /// Amplitude of the periodic layer waviness (half the peak-to-valley).
+    pub waviness_mm: f64,
+    /// Layer pitch.
+    pub waviness_pitch_mm: f64,
+    /// Direction the layers stack along.
+    pub waviness_axis: LinkAxis,
+    /// RMS of a smooth random form error (Gaussian-correlated), drawn per seed.
+    pub form_error_rms_mm: f64,
+    /// Correlation length of the form error along the surface.
+    pub form_error_correlation_mm: f64,
+    /// Largest edge of the tessellation. 0: 0.25 mm (about 250 000 triangles for
+    /// paper.toml's three phalanges; the chord error of a 8 mm radius is under 1 µm).
+    pub tessellation_mm: f64,
+}
+
+impl AsBuilt {
+    /// Whether every feature is off: the nominal cylinder, cast in closed form.
+    pub fn is_nominal(&self) -> bool {
+        self == &AsBuilt::default()
+    }
+
+    /// The tessellation edge, mm.
+    pub fn edge_mm(&self) -> f64 {
+        if self.tessellation_mm > 0.0 {
+            self.tessellation_mm
+        } else {
+            0.25
+        }
+    }
 }
 
 /// The three phalanges' nominal geometry (`[phalanges.proximal]` …).

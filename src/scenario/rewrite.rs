@@ -18,6 +18,10 @@ pub fn rewrite(original: &str, updated: &Scenario) -> Result<String, String> {
 fn merge(table: &mut toml_edit::Table, new: &toml::Value) {
     let Some(map) = new.as_table() else { return };
     for (key, value) in map {
+        // How a link was built is never rewritten: calibration changes the statics only.
+        if key == "as_built" || key == "mesh" {
+            continue;
+        }
         match value {
             toml::Value::Table(_) => {
                 if !table.contains_key(key) {

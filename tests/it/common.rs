@@ -1,4 +1,5 @@
-//! Helpers the behaviour modules share: the project root, paper.toml, the digitus binary.
+//! Helpers the behaviour modules share: the project root, paper.toml and ideal.toml, the
+//! digitus binary.
 
 use std::path::{Path, PathBuf};
 
@@ -12,7 +13,13 @@ pub fn paper() -> Scenario {
     load_file(&root().join("scenarios/paper.toml")).expect("paper.toml is valid")
 }
 
-/// scenarios/ci/quick.toml: paper.toml with six poses and sparser instruments.
+/// scenarios/ideal.toml: paper.toml's finger as perfect cylinders (no as-built feature): the
+/// finger on which the fits' accuracy and the plumbing are pinned.
+pub fn ideal() -> Scenario {
+    load_file(&root().join("scenarios/ideal.toml")).expect("ideal.toml is valid")
+}
+
+/// scenarios/ci/quick.toml: paper.toml (as built) with six poses and sparser instruments.
 pub fn quick() -> Scenario {
     load_file(&root().join("scenarios/ci/quick.toml")).expect("quick.toml is valid")
 }
@@ -36,12 +43,13 @@ pub fn axis_error_deg(fitted: [f64; 3], truth: glam::DVec3) -> f64 {
         .to_degrees()
 }
 
-/// Writes `dir/name`: a scenario that extends scenarios/ci/quick.toml with `extra` (TOML).
+/// Writes `dir/name`: a scenario that extends scenarios/ci/ideal.toml (quick.toml's sampling on
+/// the ideal finger, where every pose converges) with `extra` (TOML).
 pub fn quick_with(dir: &Path, name: &str, extra: &str) -> PathBuf {
     let path = dir.join(name);
     let text = format!(
         "extends = \"{}\"\n{extra}",
-        root().join("scenarios/ci/quick.toml").display()
+        root().join("scenarios/ci/ideal.toml").display()
     );
     std::fs::write(&path, text).unwrap();
     path

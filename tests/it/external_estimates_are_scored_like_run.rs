@@ -13,7 +13,7 @@ use std::process::Command;
 
 use serde_json::{Value, json};
 
-const QUICK: &str = "scenarios/ci/quick.toml";
+const QUICK: &str = "scenarios/ci/ideal.toml";
 
 fn report(dir: &Path) -> Value {
     let mut r: Value =

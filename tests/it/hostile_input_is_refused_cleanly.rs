@@ -130,7 +130,7 @@ fn special_files_and_foreign_bases_are_refused_without_reading() {
         &[
             "reconstruct",
             "--finger",
-            "scenarios/ci/quick.toml",
+            "scenarios/ci/ideal.toml",
             "--instrument",
             "white_light",
             "/dev/zero",
@@ -151,7 +151,7 @@ fn thread_and_trial_counts_are_bounded() {
         vec!["--trials", "2000000"],
         vec!["--threads", "0"],
     ] {
-        let mut a = vec!["montecarlo", "scenarios/ci/quick.toml", "--no-rrd", "--out"];
+        let mut a = vec!["montecarlo", "scenarios/ci/ideal.toml", "--no-rrd", "--out"];
         a.push(dir.path().to_str().unwrap());
         a.extend(args.iter().copied());
         let o = digitus_within(&root(), &a, Duration::from_secs(30));
@@ -176,12 +176,12 @@ fn score(ds: &Path, est: &Path, out: &Path) -> Output {
     )
 }
 
-/// `dir/ds`: a dataset of scenarios/ci/quick.toml.
+/// `dir/ds`: a dataset of scenarios/ci/ideal.toml.
 fn quick_dataset(dir: &Path) -> std::path::PathBuf {
     let ds = dir.join("ds");
     succeeds(digitus([
         "dataset",
-        "scenarios/ci/quick.toml",
+        "scenarios/ci/ideal.toml",
         "--out",
         ds.to_str().unwrap(),
     ]));
@@ -332,7 +332,7 @@ fn outputs_never_follow_links_or_leave_out() {
         &root(),
         &[
             "run",
-            "scenarios/ci/quick.toml",
+            "scenarios/ci/ideal.toml",
             "--no-rrd",
             "--out",
             out.to_str().unwrap(),
@@ -343,7 +343,7 @@ fn outputs_never_follow_links_or_leave_out() {
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
     let o = digitus_within(
         &root(),
-        &["gate", "scenarios/ci/quick.toml", "--junit", "/dev/full"],
+        &["gate", "scenarios/ci/ideal.toml", "--junit", "/dev/full"],
         Duration::from_secs(30),
     );
     fails_with(&o, 2, &["/dev/full", "character device", "not replaced"]);
@@ -392,7 +392,7 @@ fn resume_refuses_another_studys_records() {
         args.extend(extra);
         digitus_within(&root(), &args, Duration::from_secs(300))
     };
-    succeeds(study("scenarios/ci/quick.toml", &a, &[]));
+    succeeds(study("scenarios/ci/ideal.toml", &a, &[]));
     succeeds(study(other.to_str().unwrap(), &b, &[]));
     let foreign = std::fs::read_to_string(a.join("trials.jsonl")).unwrap();
     std::fs::write(b.join("trials.jsonl"), &foreign).unwrap();
@@ -412,7 +412,7 @@ fn a_failed_write_leaves_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let script = format!(
-        "ulimit -f 20; trap '' XFSZ; exec '{}' run scenarios/ci/quick.toml --no-rrd --out '{}'",
+        "ulimit -f 20; trap '' XFSZ; exec '{}' run scenarios/ci/ideal.toml --no-rrd --out '{}'",
         bin().display(),
         out.display()
     );

@@ -59,7 +59,7 @@ fn std_dev(v: &[f64]) -> f64 {
 
 #[test]
 fn laser_range_noise_has_the_configured_sigma() {
-    let mut s = common::paper();
+    let mut s = common::ideal();
     s.instruments.laser.outlier_fraction = 0.0;
     s.instruments.laser.range_noise_mm = 0.02;
     s.instruments.laser.incidence_noise_gain = 0.0;
@@ -133,7 +133,7 @@ fn coverage(scene: &Scene, hits: &[(DVec3, Body)], radius: f64) -> [f64; 3] {
 
 #[test]
 fn laser_sees_more_than_95_and_white_light_less_than_60_percent_of_each_phalanx() {
-    let s = common::paper();
+    let s = common::ideal();
     let laser = acquire_laser(&s, 5, Some(&POSES)).unwrap();
     let white = acquire_white_light(&s, 5, Some(&POSES)).unwrap();
     for (i, &k) in POSES.iter().enumerate() {
@@ -174,7 +174,7 @@ fn laser_sees_more_than_95_and_white_light_less_than_60_percent_of_each_phalanx(
 
 #[test]
 fn no_point_lies_on_a_surface_facing_away_from_its_viewers() {
-    let s = common::paper();
+    let s = common::ideal();
     let laser = acquire_laser(&s, 6, Some(&POSES)).unwrap();
     for scan in &laser.scans {
         for t in scan.truth.iter().flatten() {
@@ -250,7 +250,7 @@ fn mislabelled(s: &Scenario, seed: u64) -> (f64, bool) {
 
 #[test]
 fn colour_mixing_mislabels_a_band_along_the_edges_only() {
-    let mut s = common::paper();
+    let mut s = common::ideal();
     s.instruments.white_light.colour_noise = 0.0;
     s.instruments.white_light.edge_band_px = 0.0;
     let (none, _) = mislabelled(&s, 9);
@@ -280,7 +280,7 @@ fn colour_mixing_mislabels_a_band_along_the_edges_only() {
 #[test]
 fn scans_are_bit_identical_for_one_seed() {
     let dir = tempfile::tempdir().unwrap();
-    let path = common::root().join("scenarios/paper.toml");
+    let path = common::root().join("scenarios/ideal.toml");
     for instrument in ["laser", "white_light"] {
         let run = |name: &str| {
             let out = dir.path().join(name);
@@ -355,7 +355,7 @@ fn bad_instrument_settings_are_rejected_clearly() {
     // Bad command-line input: exit code 2 and a message saying what was expected.
     let dir = tempfile::tempdir().unwrap();
     let scan = |instrument: &str, motor: &str| {
-        let paper = common::root().join("scenarios/paper.toml");
+        let paper = common::root().join("scenarios/ideal.toml");
         let o = std::process::Command::new(common::bin())
             .args([
                 "scan",
@@ -390,7 +390,7 @@ fn bad_instrument_settings_are_rejected_clearly() {
 #[test]
 fn inclinometer_errors_have_the_configured_mean_and_spread() {
     use digitus::instrument::InclinometerSensor;
-    let cfg = common::paper().instruments.inclinometer;
+    let cfg = common::ideal().instruments.inclinometer;
     let mut r = digitus::rng::stream(1, "test/inclinometer", 0);
     let n = 20_000;
     // Mounting offsets (bias + misalignment) across many mountings.
@@ -437,7 +437,7 @@ fn inclinometer_errors_have_the_configured_mean_and_spread() {
 fn the_inclinometer_loads_the_phalanx_it_is_on() {
     use digitus::Phalanx;
     use digitus::instrument::read_inclinometer;
-    let mut s = common::paper();
+    let mut s = common::ideal();
     s.variation = digitus::scenario::Variation::none();
     s.instruments.inclinometer.mass_g = 20.0;
     let heavy = read_inclinometer(&s, 2, Phalanx::Medial).unwrap();
@@ -474,7 +474,7 @@ fn the_inclinometer_loads_the_phalanx_it_is_on() {
 /// neighbour flexed by 90° fell into the band over its whole length.
 #[test]
 fn laser_clouds_keep_only_a_hinge_band_of_their_neighbours() {
-    let s = common::paper();
+    let s = common::ideal();
     let band = s.instruments.laser.hinge_band_mm;
     let run = acquire_laser(&s, 8, Some(&[10])).unwrap();
     let scene = scene_of(&s, &run.truth.poses[10]);

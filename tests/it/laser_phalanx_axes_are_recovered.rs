@@ -1,6 +1,6 @@
-//! The reconstruction's per-phalanx cylinder fit (minimax start, central fit, robust refit) on
-//! the synthetic laser clouds of paper.toml recovers every phalanx axis to within 0.01°; it
-//! sees only the clouds (instrument frame) and the nominal radii.
+//! The reconstruction's per-phalanx cylinder fit (minimax start, central fit, robust refit) on the
+//! synthetic laser clouds of ideal.toml (paper.toml's finger as perfect cylinders) recovers every
+//! phalanx axis to within 0.01°; it sees only the clouds (instrument frame) and the nominal radii.
 
 use crate::common;
 
@@ -10,7 +10,7 @@ use digitus::reconstruct::fit_phalanx;
 
 #[test]
 fn laser_phalanx_axes_within_a_hundredth_of_a_degree() {
-    let s = common::paper();
+    let s = common::ideal();
     let m = Mechanism::from_scenario(&s);
     let run = acquire_laser(&s, 1, None).unwrap();
     let mut worst: f64 = 0.0;

@@ -11,7 +11,7 @@ fn montecarlo(dir: &Path, extra: &[&str]) {
     let dir = dir.display().to_string();
     let mut args = vec![
         "montecarlo",
-        "scenarios/ci/quick.toml",
+        "scenarios/ci/ideal.toml",
         "--trials",
         "16",
         "--out",
@@ -66,7 +66,7 @@ fn thread_count_sharding_and_resumption_do_not_change_the_summary() {
     let mut child = Command::new(common::bin())
         .args([
             "montecarlo",
-            "scenarios/ci/quick.toml",
+            "scenarios/ci/ideal.toml",
             "--trials",
             "16",
             "--threads",
@@ -110,7 +110,7 @@ fn thread_count_sharding_and_resumption_do_not_change_the_summary() {
     let out = Command::new(common::bin())
         .args([
             "montecarlo",
-            "scenarios/ci/quick.toml",
+            "scenarios/ci/ideal.toml",
             "--adaptive",
             "--resume",
             "--out",

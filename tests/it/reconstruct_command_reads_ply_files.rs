@@ -13,7 +13,7 @@ use serde_json::Value;
 fn scan(dir: &Path, instrument: &str, motor: f64) -> std::path::PathBuf {
     let out = dir.join(format!("{instrument}_{motor}.ply"));
     let st = Command::new(common::bin())
-        .args(["scan", "scenarios/paper.toml", "--instrument", instrument])
+        .args(["scan", "scenarios/ideal.toml", "--instrument", instrument])
         .args(["--motor-deg", &motor.to_string(), "--out"])
         .arg(&out)
         .current_dir(common::root())
@@ -33,7 +33,7 @@ fn truth(ply: &Path) -> Value {
 
 fn reconstruct(args: &[&str], files: &[&Path]) -> (std::process::ExitStatus, Value, String) {
     let out = Command::new(common::bin())
-        .args(["reconstruct", "--finger", "scenarios/paper.toml", "--json"])
+        .args(["reconstruct", "--finger", "scenarios/ideal.toml", "--json"])
         .args(args)
         .args(files)
         .current_dir(common::root())

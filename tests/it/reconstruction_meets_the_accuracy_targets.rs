@@ -1,7 +1,8 @@
-//! On paper.toml's 11 poses with the default instrument noise, the whole pipeline (purge,
-//! split, minimax start, three-cylinder fit, joint angles), seeing only the clouds and the
-//! nominal radii and lengths, recovers the joint angles within the targets: RMS
-//! ≤ 0.1° per phalanx for the laser and ≤ 0.5° for the white light, in both formulations.
+//! On the 11 poses of ideal.toml (paper.toml's finger as perfect cylinders) with the default
+//! instrument noise, the whole pipeline (purge, split, minimax start, three-cylinder fit, joint
+//! angles), seeing only the clouds and the nominal radii and lengths, recovers the joint angles
+//! within the targets: RMS ≤ 0.1° per phalanx for the laser and ≤ 0.5° for the white light,
+//! in both formulations.
 
 use crate::common;
 
@@ -45,7 +46,7 @@ fn check<T>(
     fit: impl Fn(&T, &Scenario) -> FingerFit,
 ) {
     for method in [FitMethod::Paper, FitMethod::Chain] {
-        let mut s = common::paper();
+        let mut s = common::ideal();
         s.reconstruct.method = method;
         let fits: Vec<FingerFit> = scans.iter().map(|scan| fit(scan, &s)).collect();
         let rms = rms_errors(&fits, truth);
@@ -62,7 +63,7 @@ fn check<T>(
 
 #[test]
 fn laser_angles_within_a_tenth_of_a_degree_rms() {
-    let s = common::paper();
+    let s = common::ideal();
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_laser(&s, 1, None).unwrap();
     check("laser", &run.scans, &run.truth, 0.1, |scan, s| {
@@ -75,7 +76,7 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
 
 #[test]
 fn white_light_angles_within_half_a_degree_rms() {
-    let s = common::paper();
+    let s = common::ideal();
     let finger = NominalFinger::from_scenario(&s);
     let run = acquire_white_light(&s, 1, None).unwrap();
     check("white light", &run.scans, &run.truth, 0.5, |scan, s| {

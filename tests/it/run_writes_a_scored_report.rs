@@ -1,8 +1,8 @@
-//! `digitus run` on paper.toml with its own (fixed) seed reproduces Fig. 11 and Table 1 (issue 4's
-//! target) and writes report.json in the documented shape,
-//! poses.csv (one row per pose, source and phalanx) and the SVG figures; every source measures every pose; the
-//! nominal finger's fitted laws follow eq. 10 (R² ≥ 0.98) and give the paper's sequence of
-//! five motion ranges.
+//! `digitus run` on ideal.toml (paper.toml's finger as perfect cylinders, on which issue 4 tuned
+//! the variation) with its own (fixed) seed reproduces Fig. 11 and Table 1 (issue 4's target) and
+//! writes report.json in the documented shape, poses.csv (one row per pose, source and phalanx) and
+//! the SVG figures; every source measures every pose; the nominal finger's fitted laws follow eq.
+//! 10 (R² ≥ 0.98) and give the paper's sequence of five motion ranges.
 
 use crate::common;
 
@@ -14,7 +14,7 @@ use serde_json::Value;
 fn run_writes_the_report_and_reproduces_the_paper_on_the_scenario_seed() {
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new(common::bin())
-        .args(["run", "scenarios/paper.toml", "--out"])
+        .args(["run", "scenarios/ideal.toml", "--out"])
         .arg(dir.path())
         .current_dir(common::root())
         .output()
@@ -29,10 +29,10 @@ fn run_writes_the_report_and_reproduces_the_paper_on_the_scenario_seed() {
 
     let r: Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap()).unwrap();
-    assert_eq!(r["scenario"], "paper");
+    assert_eq!(r["scenario"], "ideal");
     // The scenario's own seed: the fixed seed the reproduction target is checked on.
     let scenario =
-        digitus::scenario::load_file(&common::root().join("scenarios/paper.toml")).unwrap();
+        digitus::scenario::load_file(&common::root().join("scenarios/ideal.toml")).unwrap();
     assert_eq!(r["seed"], scenario.seed);
     let poses = r["poses"].as_array().unwrap();
     assert_eq!(poses.len(), 11);
@@ -155,7 +155,7 @@ fn run_writes_the_report_and_reproduces_the_paper_on_the_scenario_seed() {
 /// deviations (from the two left) and the rest of the report still complete.
 #[test]
 fn a_failing_source_is_reported_and_the_run_completes() {
-    let mut s = common::paper();
+    let mut s = common::ideal();
     s.instruments.white_light.colours[0] = s.instruments.white_light.colours[4];
     let r = digitus::run::Run::new(&s).seed(7).report().unwrap();
     assert_eq!(r.summary.failed_poses, 11);

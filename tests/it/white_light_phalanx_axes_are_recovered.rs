@@ -1,12 +1,12 @@
-//! On the synthetic white-light clouds of paper.toml (one partial view, outliers, mixed
-//! colours), colour segmentation, the radius and detached-cluster purges and the per-phalanx
-//! cylinder fit recover every phalanx axis within 0.1°, seeing only the cloud, the paints and
-//! the nominal radii.
+//! On the synthetic white-light clouds of ideal.toml (paper.toml's finger as perfect cylinders)
+//! (one partial view, outliers, mixed colours), colour segmentation, the radius and detached-
+//! cluster purges and the per-phalanx cylinder fit recover every phalanx axis within 0.1°, seeing
+//! only the cloud, the paints and the nominal radii.
 //!
-//! Regression: at seed 1, pose 9 (162°), 32 points of the table and the base whose mixed
-//! colours were nearest the medial paint, about 70 mm from the medial phalanx, survived the
-//! radius purge; the minimax start followed them and the medial start fit
-//! was left without points (TooFewPoints). The detached-cluster purge removes them.
+//! Regression: at seed 1, pose 9 (162°), 32 points of the table and the base whose mixed colours
+//! were nearest the medial paint, about 70 mm from the medial phalanx, survived the radius purge;
+//! the minimax start followed them and the medial start fit was left without points (TooFewPoints).
+//! The detached-cluster purge removes them.
 
 use crate::common;
 
@@ -16,7 +16,7 @@ use digitus::reconstruct::{fit_phalanx, main_clusters, nearest_colour, radius_in
 
 #[test]
 fn white_light_phalanx_axes_within_a_tenth_of_a_degree() {
-    let s = common::paper();
+    let s = common::ideal();
     let m = Mechanism::from_scenario(&s);
     let paints = s.instruments.white_light.colours;
     let run = acquire_white_light(&s, 1, None).unwrap();

@@ -1,0 +1,646 @@
+//! The links as built: the surface each scanner sees, in the link frame (origin on the
+//! proximal pin axis, x towards the next pin, z along the pin axis, y to the palm; mm).
+//!
+//! A link is the nominal cylinder (cast in closed form, `scene.rs`), a procedural as-built
+//! surface tessellated from `[phalanges.<name>.as_built]`, or the user's mesh. Meshes are cast
+//! through parry's `TriMesh` (a BVH over the triangles), after a test against the mesh's
+//! bounding box in the link frame, which most rays of a scan miss.
+//!
+//! The procedural surface is r(x, azimuth) about a centre line, azimuth measured about x from
+//! +y (palmar) towards +z, sampled on a grid of about `tessellation_mm` and closed by two fans.
+//! What it does not model: pin bosses and fillets, the interleaving of a clevis fork and its
+//! tongue (both knuckles share one rounded envelope about the pin), and pins off the nominal
+//! axis or loose in their holes.
+
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use glam::DVec3;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::exchange::TriangleMesh;
+use crate::rng;
+use crate::scenario::{AsBuilt, LinkAxis, PhalanxGeometry, Scenario};
+use crate::{PerPhalanx, Phalanx};
+
+/// A link's mesh ready to be cast against, in the link frame: its triangles under a bounding
+/// volume hierarchy.
+pub struct LinkBody {
+    bvh: Bvh,
+}
+
+/// The finger's links as the scanners see them: `None` where a phalanx is the nominal
+/// cylinder.
+#[derive(Clone, Default)]
+pub struct Links {
+    pub bodies: PerPhalanx<Option<Arc<LinkBody>>>,
+}
+
+impl Links {
+    /// Every link the nominal cylinder.
+    pub fn nominal() -> Links {
+        Links::default()
+    }
+
+    /// The links of `s` for the acquisitions of `seed`: each user mesh as loaded, each as-built
+    /// link tessellated with its random form error drawn from `instrument/as_built/<phalanx>`
+    /// (so every instrument of one seed sees the same finger, and each Monte-Carlo trial a
+    /// new one made to the same drawing).
+    pub fn from_scenario(s: &Scenario, seed: u64) -> Links {
+        let bodies = PerPhalanx::from_fn(|p| {
+            let g = &s.phalanges[p];
+            if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
+                return Some(Arc::new(LinkBody::new(m)));
+            }
+            if g.as_built.is_nominal() {
+                return None;
+            }
+            let mut r = rng::stream(seed, &format!("instrument/as_built/{p}"), 0);
+            Some(Arc::new(LinkBody::new(&as_built_mesh(p, g, &mut r))))
+        });
+        Links { bodies }
+    }
+
+    /// Every link as a mesh (the nominal ones tessellated at the default edge): what
+    /// `digitus mesh` writes and the recording shows.
+    pub fn meshes(s: &Scenario, seed: u64) -> PerPhalanx<TriangleMesh> {
+        PerPhalanx::from_fn(|p: Phalanx| {
+            let g = &s.phalanges[p];
+            if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
+                return (**m).clone();
+            }
+            let mut r = rng::stream(seed, &format!("instrument/as_built/{p}"), 0);
+            as_built_mesh(p, g, &mut r)
+        })
+    }
+}
+
+impl LinkBody {
+    pub fn new(m: &TriangleMesh) -> LinkBody {
+        LinkBody { bvh: Bvh::new(m) }
+    }
+
+    /// Entry distance and outward normal of the ray from `o` along unit `d` (starting outside
+    /// the link), link frame; within `max`.
+    pub fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
+        self.bvh.cast(o, d, max)
+    }
+
+    /// Whether `p` is inside the link's bounds (the scanners' test for a head inside a body).
+    pub fn bounds_contain(&self, p: DVec3) -> bool {
+        let root = &self.bvh.nodes[0];
+        p.cmpge(root.lo).all() && p.cmple(root.hi).all()
+    }
+
+    pub fn triangles(&self) -> usize {
+        self.bvh.triangles.len()
+    }
+}
+
+/// One node of the hierarchy: its bounds, and either two children (`first`, `first + 1`; the
+/// nodes are stored so) or, for a leaf, `count` triangles from `first`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: DVec3,
+    hi: DVec3,
+    first: u32,
+    count: u32,
+}
+
+/// A triangle as its corner and two edges (Möller–Trumbore's form).
+#[derive(Clone, Copy, Debug)]
+struct Tri {
+    a: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+}
+
+/// The triangles of a mesh under a binary hierarchy of boxes, split at the median of the
+/// longest axis down to [`LEAF`] triangles.
+///
+/// Its own rather than parry's `TriMesh`: on paper.toml's as-built finger (250 000 triangles)
+/// parry's general BVH walk (a generic box cast at every node) took half of a run's time, and
+/// gave the scans 1.3 M rays/s per core; this one, with the ray's inverse direction computed
+/// once and the nearer child first, gives the figure in docs/performance.md. It is checked
+/// against parry's cast on random rays in the tests below.
+struct Bvh {
+    nodes: Vec<Node>,
+    triangles: Vec<Tri>,
+}
+
+/// Triangles per leaf.
+const LEAF: usize = 4;
+
+impl Bvh {
+    fn new(m: &TriangleMesh) -> Bvh {
+        let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
+        let mut order: Vec<(DVec3, Tri, DVec3, DVec3)> = m
+            .triangles
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
+                let tri = Tri {
+                    a,
+                    e1: b - a,
+                    e2: c - a,
+                };
+                ((a + b + c) / 3.0, tri, a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
+        let mut nodes = Vec::with_capacity(2 * order.len() / LEAF + 1);
+        nodes.push(Node {
+            lo: DVec3::ZERO,
+            hi: DVec3::ZERO,
+            first: 0,
+            count: 0,
+        });
+        let mut work = vec![(0usize, 0usize, order.len())];
+        while let Some((at, start, end)) = work.pop() {
+            let part = &mut order[start..end];
+            let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+            let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+            for (c, _, l, h) in part.iter() {
+                lo = lo.min(*l);
+                hi = hi.max(*h);
+                clo = clo.min(*c);
+                chi = chi.max(*c);
+            }
+            // A hair larger than the triangles, so a ray along a face's plane is not lost to
+            // rounding in the slab test.
+            let pad = DVec3::splat(1e-9 * (hi - lo).max_element().max(1.0));
+            nodes[at].lo = lo - pad;
+            nodes[at].hi = hi + pad;
+            if part.len() <= LEAF {
+                nodes[at].first = start as u32;
+                nodes[at].count = part.len() as u32;
+                continue;
+            }
+            let ext = chi - clo;
+            let axis = if ext.x >= ext.y && ext.x >= ext.z {
+                0
+            } else if ext.y >= ext.z {
+                1
+            } else {
+                2
+            };
+            let mid = part.len() / 2;
+            part.select_nth_unstable_by(mid, |p, q| p.0[axis].total_cmp(&q.0[axis]));
+            let left = nodes.len();
+            for _ in 0..2 {
+                nodes.push(Node {
+                    lo: DVec3::ZERO,
+                    hi: DVec3::ZERO,
+                    first: 0,
+                    count: 0,
+                });
+            }
+            nodes[at].first = left as u32;
+            work.push((left + 1, start + mid, end));
+            work.push((left, start, start + mid));
+        }
+        Bvh {
+            nodes,
+            triangles: order.into_iter().map(|(_, t, _, _)| t).collect(),
+        }
+    }
+
+    /// The nearest hit of the ray within `max`: distance and the normal facing the ray.
+    fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
+        let inv = d.recip();
+        let slab = |n: &Node, best: f64| {
+            let t1 = (n.lo - o) * inv;
+            let t2 = (n.hi - o) * inv;
+            let near = t1.min(t2).max_element().max(0.0);
+            let far = t1.max(t2).min_element().min(best);
+            // NaN (a ray in a slab's plane along an axis it has no component on) fails too.
+            if near <= far { near } else { f64::INFINITY }
+        };
+        let mut best = max;
+        let mut hit: Option<u32> = None;
+        if slab(&self.nodes[0], best) == f64::INFINITY {
+            return None;
+        }
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let n = &self.nodes[stack[top] as usize];
+            if n.count > 0 {
+                let first = n.first as usize;
+                for (k, t) in self.triangles[first..first + n.count as usize]
+                    .iter()
+                    .enumerate()
+                {
+                    if let Some(dist) = intersect(t, o, d, best) {
+                        best = dist;
+                        hit = Some((first + k) as u32);
+                    }
+                }
+                continue;
+            }
+            let (l, r) = (n.first as usize, n.first as usize + 1);
+            let (tl, tr) = (slab(&self.nodes[l], best), slab(&self.nodes[r], best));
+            // Push the farther first, so the nearer is walked first.
+            let (near, far, tn, tf) = if tl <= tr {
+                (l, r, tl, tr)
+            } else {
+                (r, l, tr, tl)
+            };
+            if tf < f64::INFINITY {
+                stack[top] = far as u32;
+                top += 1;
+            }
+            if tn < f64::INFINITY {
+                stack[top] = near as u32;
+                top += 1;
+            }
+        }
+        hit.map(|k| {
+            let t = &self.triangles[k as usize];
+            let n = t.e1.cross(t.e2).normalize();
+            (best, if n.dot(d) > 0.0 { -n } else { n })
+        })
+    }
+}
+
+/// Möller–Trumbore: the distance along the ray to the triangle, if within (0, `best`).
+#[inline(always)]
+fn intersect(t: &Tri, o: DVec3, d: DVec3, best: f64) -> Option<f64> {
+    let p = d.cross(t.e2);
+    let det = t.e1.dot(p);
+    if det == 0.0 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - t.a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(t.e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let dist = t.e2.dot(q) * inv;
+    (dist > 0.0 && dist < best).then_some(dist)
+}
+
+/// Terms of the random form error: r += Σ a·cos(kx·x + m·φ + phase).
+struct FormField {
+    terms: Vec<(f64, f64, f64, f64)>,
+}
+
+/// Modes of the random form error: with 48, the field's RMS over a link is within a few
+/// per cent of the figure asked for.
+const FORM_MODES: usize = 48;
+
+impl FormField {
+    /// A Gaussian-correlated field of RMS `rms` and correlation length `ell` along the surface
+    /// of a cylinder of radius `r` (random Fourier features; the azimuthal wavenumbers rounded
+    /// to whole waves round the link, so the field closes on itself).
+    fn draw(rms: f64, ell: f64, r: f64, rng: &mut impl Rng) -> FormField {
+        if rms == 0.0 {
+            return FormField { terms: Vec::new() };
+        }
+        let a = rms * (2.0 / FORM_MODES as f64).sqrt();
+        let terms = (0..FORM_MODES)
+            .map(|_| {
+                let kx: f64 = StandardNormal.sample(rng);
+                let ks: f64 = StandardNormal.sample(rng);
+                let phase = rng.random_range(0.0..TAU);
+                (a, kx / ell, (ks / ell * r).round(), phase)
+            })
+            .collect();
+        FormField { terms }
+    }
+
+    fn at(&self, x: f64, phi: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(a, kx, m, phase)| a * (kx * x + m * phi + phase).cos())
+            .sum()
+    }
+}
+
+/// The distance from the centre line to the surface at `x` along the link and azimuth `phi`,
+/// mm (see [`AsBuilt`]).
+struct Profile<'a> {
+    /// Whether a pin (and so a knuckle) is at the far end: not at the fingertip.
+    far_pin: bool,
+    g: &'a PhalanxGeometry,
+    a: &'a AsBuilt,
+    field: FormField,
+}
+
+impl Profile<'_> {
+    /// The centre line's offset in (y, z) at `x`: the bow, zero at both pins.
+    fn centre(&self, x: f64) -> (f64, f64) {
+        let l = self.g.length_mm;
+        let u = (x / l).clamp(0.0, 1.0);
+        let b = self.a.bow_mm * 4.0 * u * (1.0 - u);
+        let az = self.a.bow_azimuth_deg.to_radians();
+        (b * az.cos(), b * az.sin())
+    }
+
+    fn radius(&self, x: f64, phi: f64) -> f64 {
+        let (g, a) = (self.g, self.a);
+        let (l, r0) = (g.length_mm, g.radius_mm);
+        let u = (x / l).clamp(0.0, 1.0);
+        let mut r = r0 + a.radius_error_mm + a.taper_mm * u;
+        r += 0.5 * a.ovality_mm * (2.0 * (phi - a.ovality_azimuth_deg.to_radians())).cos();
+        if a.waviness_mm > 0.0 {
+            let (cy, cz) = self.centre(x);
+            let along = match a.waviness_axis {
+                LinkAxis::X => x,
+                LinkAxis::Y => cy + r0 * phi.cos(),
+                LinkAxis::Z => cz + r0 * phi.sin(),
+            };
+            r += a.waviness_mm * (TAU * along / a.waviness_pitch_mm).sin();
+        }
+        r += self.field.at(x, phi);
+        // The palmar channel, round-bottomed, between its entry and exit.
+        if a.groove_width_mm > 0.0 && x >= a.groove_inset_mm && x <= l - a.groove_inset_mm {
+            let s = r0 * wrap(phi);
+            let h = 0.5 * a.groove_width_mm;
+            if s.abs() < h {
+                r -= a.groove_depth_mm * (1.0 - (s / h).powi(2)).sqrt();
+            }
+        }
+        for f in &a.flats {
+            let off = wrap(phi - f.azimuth_deg.to_radians());
+            if x >= f.from_mm && x <= f.to_mm && off.cos() > 0.0 {
+                r = r.min((r0 - f.depth_mm) / off.cos());
+            }
+        }
+        // The knuckles: past each pin the link is rounded about the pin axis, its palmar–
+        // dorsal half-width sqrt(k² − d²) at a distance d past the pin.
+        let k = a.knuckle_radius_mm;
+        let past = if x < 0.0 { -x } else { x - l };
+        if k > 0.0 && past > 0.0 && (x < 0.0 || self.far_pin) {
+            let half = (k * k - past * past).max(0.0).sqrt();
+            let c = phi.cos().abs();
+            if c > 1e-12 {
+                r = r.min(half / c);
+            }
+        }
+        r.max(0.0)
+    }
+}
+
+/// `phi` wrapped into (−π, π].
+fn wrap(phi: f64) -> f64 {
+    let w = phi.rem_euclid(TAU);
+    if w > PI { w - TAU } else { w }
+}
+
+/// The as-built link `p` of geometry `g` as a closed triangle mesh in the link frame, its
+/// random form error drawn from `rng`. With every feature zero it is the nominal cylinder,
+/// tessellated. The distal phalanx has a knuckle at its pin only: its far end, the fingertip,
+/// ends square at the nominal length.
+pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> TriangleMesh {
+    let a = &g.as_built;
+    let edge = a.edge_mm();
+    let (l, r0) = (g.length_mm, g.radius_mm);
+    let field = FormField::draw(a.form_error_rms_mm, a.form_error_correlation_mm, r0, rng);
+    let far_pin = p != Phalanx::Distal;
+    let profile = Profile {
+        far_pin,
+        g,
+        a,
+        field,
+    };
+    // Whole quarters round, so the palmar line (the groove's centre) and the pin-axis lines
+    // (the knuckles' edges) are sampled.
+    let n_phi = (((TAU * r0 / edge) / 4.0).ceil() as usize).max(2) * 4;
+    let k = a.knuckle_radius_mm;
+    // The knuckles end just short of their full reach, where the section is a line.
+    let reach = k * (1.0 - 1e-3);
+    let x0 = if k > 0.0 { -reach } else { 0.0 };
+    let x1 = if k > 0.0 && far_pin { l + reach } else { l };
+    let n_x = (((x1 - x0) / edge).ceil() as usize).max(1);
+    let mut vertices = Vec::with_capacity((n_x + 1) * n_phi + 2);
+    for i in 0..=n_x {
+        let x = x0 + (x1 - x0) * i as f64 / n_x as f64;
+        let (cy, cz) = profile.centre(x);
+        for j in 0..n_phi {
+            let phi = TAU * j as f64 / n_phi as f64;
+            let r = profile.radius(x, phi);
+            vertices.push([x, cy + r * phi.cos(), cz + r * phi.sin()]);
+        }
+    }
+    let ring = |i: usize, j: usize| (i * n_phi + j % n_phi) as u32;
+    let mut triangles = Vec::with_capacity(2 * n_x * n_phi + 2 * n_phi);
+    // Azimuth runs from +y towards +z, so (x, azimuth) winds outwards as (i, j), (i+1, j),
+    // (i+1, j+1): the outward normal is ∂x × ∂φ.
+    for i in 0..n_x {
+        for j in 0..n_phi {
+            let (a0, a1, b0, b1) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            triangles.push([a0, a1, b1]);
+            triangles.push([a0, b1, b0]);
+        }
+    }
+    // End fans to the centre line.
+    let (cy0, cz0) = profile.centre(x0);
+    let (cy1, cz1) = profile.centre(x1);
+    let start = vertices.len() as u32;
+    vertices.push([x0, cy0, cz0]);
+    let end = vertices.len() as u32;
+    vertices.push([x1, cy1, cz1]);
+    for j in 0..n_phi {
+        triangles.push([start, ring(0, j + 1), ring(0, j)]);
+        triangles.push([end, ring(n_x, j), ring(n_x, j + 1)]);
+    }
+    TriangleMesh {
+        vertices,
+        triangles,
+    }
+}
+
+/// The rotation and translation from the link frame to the base frame (mm) of a link whose
+/// proximal pin is at `hinge` and whose x axis is `axis` (in the flexion plane, z the pin).
+#[derive(Clone, Copy, Debug)]
+pub struct LinkFrame {
+    pub origin: DVec3,
+    pub x: DVec3,
+    pub y: DVec3,
+}
+
+impl LinkFrame {
+    pub fn new(hinge: DVec3, axis: DVec3) -> LinkFrame {
+        let x = axis.normalize();
+        LinkFrame {
+            origin: hinge,
+            x,
+            y: DVec3::Z.cross(x),
+        }
+    }
+
+    pub fn to_link(&self, p: DVec3) -> DVec3 {
+        let d = p - self.origin;
+        DVec3::new(d.dot(self.x), d.dot(self.y), d.z)
+    }
+
+    pub fn dir_to_link(&self, d: DVec3) -> DVec3 {
+        DVec3::new(d.dot(self.x), d.dot(self.y), d.z)
+    }
+
+    pub fn to_base(&self, p: DVec3) -> DVec3 {
+        self.origin + self.x * p.x + self.y * p.y + DVec3::Z * p.z
+    }
+
+    pub fn dir_to_base(&self, d: DVec3) -> DVec3 {
+        self.x * d.x + self.y * d.y + DVec3::Z * d.z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry(a: AsBuilt) -> PhalanxGeometry {
+        PhalanxGeometry {
+            length_mm: 30.0,
+            radius_mm: 8.0,
+            mass_g: 7.0,
+            as_built: a,
+            mesh: None,
+        }
+    }
+
+    #[test]
+    fn the_tessellated_surfaces_are_closed_and_outward() {
+        let features = [
+            AsBuilt {
+                tessellation_mm: 0.5,
+                ..Default::default()
+            },
+            AsBuilt {
+                radius_error_mm: 0.05,
+                taper_mm: -0.1,
+                ovality_mm: 0.1,
+                bow_mm: 0.1,
+                groove_width_mm: 3.0,
+                groove_depth_mm: 1.0,
+                groove_inset_mm: 4.0,
+                knuckle_radius_mm: 8.0,
+                waviness_mm: 0.01,
+                waviness_pitch_mm: 1.0,
+                form_error_rms_mm: 0.03,
+                form_error_correlation_mm: 5.0,
+                flats: vec![crate::scenario::Flat {
+                    azimuth_deg: 90.0,
+                    depth_mm: 1.0,
+                    from_mm: -8.0,
+                    to_mm: 6.0,
+                }],
+                tessellation_mm: 0.5,
+                ..Default::default()
+            },
+        ];
+        let cylinder = PI * 64.0 * 30.0;
+        for (k, a) in features.into_iter().enumerate() {
+            let g = geometry(a);
+            let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
+            crate::exchange::check_mesh(&m).unwrap();
+            let v = m.volume();
+            if k == 0 {
+                // The nominal tessellation is a prism on a regular polygon of n sides.
+                let n = (((TAU * 8.0 / 0.5) / 4.0).ceil() * 4.0) as f64;
+                let prism = 0.5 * n * 64.0 * (TAU / n).sin() * 30.0;
+                assert!((v - prism).abs() < 1e-9 * prism, "volume {v} vs {prism}");
+            } else {
+                // Two knuckles of up to half a disc of radius 8 mm by the link's width each way.
+                let knuckles = 2.0 * (0.5 * PI * 64.0) * 16.0;
+                assert!(v > 0.8 * cylinder && v < cylinder + knuckles, "volume {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_hierarchy_casts_as_parry_does() {
+        use rapier3d_f64::parry::query::{Ray, RayCast};
+        use rapier3d_f64::parry::shape::TriMesh;
+        let g = geometry(AsBuilt {
+            knuckle_radius_mm: 8.0,
+            groove_width_mm: 3.0,
+            groove_depth_mm: 1.0,
+            form_error_rms_mm: 0.05,
+            form_error_correlation_mm: 4.0,
+            tessellation_mm: 0.5,
+            ..Default::default()
+        });
+        let m = as_built_mesh(Phalanx::Proximal, &g, &mut rng::stream(1, "test/link", 0));
+        let ours = LinkBody::new(&m);
+        let vertices = m.vertices.iter().map(|v| DVec3::from_array(*v)).collect();
+        let theirs = TriMesh::new(vertices, m.triangles.clone()).unwrap();
+        let mut r = rng::stream(4, "test/link/rays", 0);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = DVec3::new(
+                r.random_range(-40.0..70.0),
+                r.random_range(-40.0..40.0),
+                r.random_range(-40.0..40.0),
+            );
+            let target = DVec3::new(
+                r.random_range(-10.0..40.0),
+                r.random_range(-10.0..10.0),
+                r.random_range(-10.0..10.0),
+            );
+            if origin.y.abs() < 12.0 && origin.z.abs() < 12.0 {
+                continue;
+            }
+            let d = (target - origin).normalize();
+            let a = ours.cast(origin, d, 200.0);
+            let b = theirs.cast_local_ray_and_get_normal(&Ray::new(origin, d), 200.0, false);
+            match (a, b) {
+                (Some((t, n)), Some(h)) => {
+                    hits += 1;
+                    assert!(
+                        (t - h.time_of_impact).abs() < 1e-9,
+                        "{t} vs {}",
+                        h.time_of_impact
+                    );
+                    assert!(n.dot(h.normal) > 1.0 - 1e-9 || (t - h.time_of_impact).abs() < 1e-9);
+                }
+                (None, None) => misses += 1,
+                (a, b) => panic!("disagree: ours {a:?}, parry {b:?}"),
+            }
+        }
+        assert!(hits > 3000 && misses > 3000, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn the_nominal_tessellation_lies_on_the_cylinder_within_its_chord_error() {
+        let g = geometry(AsBuilt {
+            tessellation_mm: 0.25,
+            ..Default::default()
+        });
+        let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
+        let body = LinkBody::new(&m);
+        let n_phi = (((TAU * 8.0 / 0.25) / 4.0).ceil() * 4.0) as f64;
+        // A chord of the polygon sits at most r·(1 − cos(π/n)) inside the circle.
+        let sagitta = 8.0 * (1.0 - (PI / n_phi).cos());
+        let mut r = rng::stream(2, "test/link/rays", 0);
+        let mut hits = 0;
+        for _ in 0..5000 {
+            let x = r.random_range(0.5..29.5);
+            let phi = r.random_range(0.0..TAU);
+            let toward = DVec3::new(x, 0.0, 0.0);
+            let origin = toward + DVec3::new(0.0, phi.cos(), phi.sin()) * 40.0;
+            let d = (toward - origin).normalize();
+            let (t, n) = body.cast(origin, d, 100.0).expect("a ray at the axis hits");
+            hits += 1;
+            // Radially inward ray: the closed form meets the cylinder at 32 mm.
+            assert!(t >= 32.0 - 1e-9 && t <= 32.0 + sagitta + 1e-9, "t = {t}");
+            assert!(n.dot(-d) > (PI / n_phi).cos() - 1e-9);
+        }
+        assert_eq!(hits, 5000);
+    }
+}
