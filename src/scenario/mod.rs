@@ -5,6 +5,7 @@
 //! N and degrees. Conversion to SI happens in [`crate::physics`], never here.
 
 mod error;
+mod exact;
 mod load;
 mod model;
 mod rewrite;

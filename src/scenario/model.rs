@@ -268,7 +268,10 @@ pub struct PhysicsSettings {
     /// Gravity in the base frame (x along the open finger, flexion in the xy-plane about +z).
     /// Default: in the flexion plane, opposing flexion, as on a rig posed level for the
     /// inclinometer (paper §5). The paper does not say which way the rig faced: an assumption.
-    #[serde(default = "PhysicsSettings::default_gravity")]
+    #[serde(
+        default = "PhysicsSettings::default_gravity",
+        deserialize_with = "super::exact::array"
+    )]
     pub gravity_mm_per_s2: [f64; 3],
     /// Integration step.
     #[serde(default = "PhysicsSettings::default_timestep")]
@@ -483,6 +486,7 @@ pub struct WhiteLight {
     pub azimuth_deg: f64,
     pub elevation_deg: f64,
     /// Sensor size in pixels: 8 MP.
+    #[serde(deserialize_with = "super::exact::array")]
     pub pixels: [u32; 2],
     /// Width of the field of view at the working distance.
     pub field_of_view_mm: f64,
@@ -508,6 +512,7 @@ pub struct WhiteLight {
     /// Colour noise, 1σ per channel (0–255).
     pub colour_noise: f64,
     /// Paint of the proximal, medial and distal phalanges, the base and the table.
+    #[serde(deserialize_with = "super::exact::array")]
     pub colours: [[u8; 3]; 5],
     pub frame_jitter_deg: f64,
     pub frame_jitter_mm: f64,

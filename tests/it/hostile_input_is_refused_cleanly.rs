@@ -104,6 +104,54 @@ fn impossible_values_and_unbounded_work_are_refused_by_key() {
     }
 }
 
+/// A fixed-size array with too many elements is refused as one with too few is, at its file,
+/// line and key, not trimmed to its length.
+#[test]
+fn fixed_size_arrays_of_the_wrong_length_are_refused_by_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let colours = "[220, 40, 40], [40, 180, 60], [40, 80, 220], [200, 200, 200], [30, 30, 30]";
+    let cases = [
+        (
+            "[physics]\ngravity_mm_per_s2 = [0.0, -9810.0, 0.0, 1.0]".to_string(),
+            "physics.gravity_mm_per_s2",
+            "invalid length 4, expected an array of length 3",
+        ),
+        (
+            "[physics]\ngravity_mm_per_s2 = [0.0, -9810.0]".to_string(),
+            "physics.gravity_mm_per_s2",
+            "invalid length 2, expected an array of length 3",
+        ),
+        (
+            "[instruments.white_light]\npixels = [3296, 2472, 99]".to_string(),
+            "instruments.white_light.pixels",
+            "invalid length 3, expected an array of length 2",
+        ),
+        (
+            format!("[instruments.white_light]\ncolours = [{colours}, [1, 2, 3]]"),
+            "instruments.white_light.colours",
+            "invalid length 6, expected an array of length 5",
+        ),
+        (
+            format!(
+                "[instruments.white_light]\ncolours = [{}]",
+                colours.replacen("[220, 40, 40]", "[220, 40, 40, 7]", 1)
+            ),
+            "instruments.white_light.colours",
+            "invalid length 4, expected an array of length 3",
+        ),
+    ];
+    for (i, (extra, key, why)) in cases.iter().enumerate() {
+        let name = format!("long{i}.toml");
+        let path = quick_with(dir.path(), &name, extra);
+        let o = digitus_within(
+            &root(),
+            &["validate", path.to_str().unwrap()],
+            Duration::from_secs(30),
+        );
+        fails_with(&o, 2, &[&format!("{name}:3:"), key, why]);
+    }
+}
+
 /// Special files and bases that are not scenarios are refused without being read.
 #[test]
 fn special_files_and_foreign_bases_are_refused_without_reading() {
