@@ -168,6 +168,7 @@ pub fn read_ply(bytes: &[u8], file: &str) -> Result<PlyCloud, ExchangeError> {
         comments: header.comments.clone(),
         ..Default::default()
     };
+    let mut seen_vertices = false;
     for element in &header.elements {
         let most = most_elements(element, body.format, body.left());
         if element.count > most {
@@ -182,18 +183,23 @@ pub fn read_ply(bytes: &[u8], file: &str) -> Result<PlyCloud, ExchangeError> {
             if element.properties.is_empty() {
                 continue;
             }
+            let mut values = vec![0.0; element.properties.len()];
             for i in 0..element.count {
-                for prop in &element.properties {
-                    body.skip(prop)
-                        .map_err(|m| err(format!("{} {i}: {m}", element.name)))?;
-                }
+                read_record(element, i, &mut body, &mut values).map_err(&err)?;
             }
             continue;
         }
+        if seen_vertices {
+            return Err(err("two `vertex` elements: expected one".into()));
+        }
+        seen_vertices = true;
         read_vertices(element, &mut body, &mut cloud).map_err(&err)?;
-        return Ok(cloud);
     }
-    Err(err("no `vertex` element".into()))
+    if !seen_vertices {
+        return Err(err("no `vertex` element".into()));
+    }
+    body.end(&header.elements).map_err(&err)?;
+    Ok(cloud)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -395,7 +401,10 @@ struct Body<'a> {
     format: Format,
 }
 
-impl Body<'_> {
+/// What a value read past the end of the body (or of an ASCII row) fails with.
+const ENDS_INSIDE: &str = "the file ends inside it (truncated?)";
+
+impl<'a> Body<'a> {
     fn left(&self) -> usize {
         self.bytes.len() - self.at
     }
@@ -410,7 +419,7 @@ impl Body<'_> {
         }
         let n = t.size();
         if self.left() < n {
-            return Err("the file ends inside it (truncated?)".into());
+            return Err(ENDS_INSIDE.into());
         }
         let b = &self.bytes[self.at..self.at + n];
         self.at += n;
@@ -442,9 +451,73 @@ impl Body<'_> {
             self.at += 1;
         }
         if start == self.at {
-            return Err("the file ends inside it (truncated?)".into());
+            return Err(ENDS_INSIDE.into());
         }
         std::str::from_utf8(&b[start..self.at]).map_err(|_| "expected ASCII text".to_string())
+    }
+
+    /// After the last element: nothing but whitespace in ASCII, nothing at all in binary.
+    fn end(&self, elements: &[Element]) -> Result<(), String> {
+        let rest = &self.bytes[self.at..];
+        let rest = match self.format {
+            Format::Ascii => rest.trim_ascii(),
+            _ => rest,
+        };
+        if rest.is_empty() {
+            return Ok(());
+        }
+        let declared = elements
+            .iter()
+            .map(|e| match (e.name.as_str(), e.count) {
+                ("vertex", 1) => "1 vertex".to_string(),
+                ("vertex", n) => format!("{n} vertices"),
+                (name, 1) => format!("1 `{name}` element"),
+                (name, n) => format!("{n} `{name}` elements"),
+            })
+            .collect::<Vec<_>>()
+            .join(" and ");
+        let lines = match self.format {
+            Format::Ascii => {
+                let n = rest.split(|&b| b == b'\n').count();
+                format!(" ({n} more line{})", if n == 1 { "" } else { "s" })
+            }
+            _ => String::new(),
+        };
+        let bytes = match rest.len() {
+            1 => "1 byte".to_string(),
+            n => format!("{n} bytes"),
+        };
+        Err(format!(
+            "{bytes}{lines} after the declared {declared}: expected the file to end there"
+        ))
+    }
+
+    /// An ASCII body's next record: up to the end of the next line that is not blank (PLY
+    /// gives each element its own line), and the number of values on it; None at the end.
+    fn ascii_row(&mut self) -> Option<(Body<'a>, usize, bool)> {
+        let b = self.bytes;
+        while self.at < b.len() && b[self.at].is_ascii_whitespace() {
+            self.at += 1;
+        }
+        if self.at == b.len() {
+            return None;
+        }
+        let end = b[self.at..]
+            .iter()
+            .position(|&c| c == b'\n')
+            .map_or(b.len(), |n| self.at + n);
+        let words = b[self.at..end]
+            .split(|c| c.is_ascii_whitespace())
+            .filter(|w| !w.is_empty())
+            .count();
+        let last = b[end..].trim_ascii().is_empty();
+        let row = Body {
+            bytes: &b[..end],
+            at: self.at,
+            format: self.format,
+        };
+        self.at = end;
+        Some((row, words, last))
     }
 
     fn skip(&mut self, p: &Prop) -> Result<(), String> {
@@ -487,6 +560,82 @@ fn least_element_bytes(element: &Element, format: Format) -> usize {
         .max(1)
 }
 
+/// Reads record `i` of `element` into `values` (one per property; a list is skipped and
+/// reads 0). In ASCII the record is one line, with exactly its values.
+fn read_record(
+    element: &Element,
+    i: usize,
+    body: &mut Body,
+    values: &mut [f64],
+) -> Result<(), String> {
+    let name = &element.name;
+    // Err: the property, whether the values ran out, and the message.
+    let read = |body: &mut Body, values: &mut [f64]| -> Result<(), (usize, bool, String)> {
+        for (k, p) in element.properties.iter().enumerate() {
+            values[k] = match p.kind {
+                PropKind::Scalar(t) => body.value(t).map_err(|m| {
+                    let out = m == ENDS_INSIDE;
+                    (k, out, format!("{name} {i}, `{}`: {m}", p.name))
+                })?,
+                PropKind::List(..) => {
+                    body.skip(p)
+                        .map_err(|m| (k, m == ENDS_INSIDE, format!("{name} {i}: {m}")))?;
+                    0.0
+                }
+            };
+        }
+        Ok(())
+    };
+    if body.format != Format::Ascii {
+        return read(body, values).map_err(|(_, _, m)| m);
+    }
+    let Some((mut row, words, last)) = body.ascii_row() else {
+        return Err(format!(
+            "{name} {i}: the file ends before it (truncated?): expected {} `{name}` rows",
+            element.count
+        ));
+    };
+    let scalars = element
+        .properties
+        .iter()
+        .all(|p| matches!(p.kind, PropKind::Scalar(_)));
+    let n = element.properties.len();
+    match read(&mut row, values) {
+        Err((_, false, m)) => Err(m),
+        Err((k, true, _)) => {
+            let ends = if last {
+                " (the file ends there: truncated?)"
+            } else {
+                ""
+            };
+            let expected = match scalars {
+                true => format!("expected {n}"),
+                false => "too few for its properties and list lengths".to_string(),
+            };
+            Err(format!(
+                "{name} {i}, `{}`: the row has {words} values, {expected}{ends}",
+                element.properties[k].name
+            ))
+        }
+        Ok(()) => {
+            let left = row.bytes[row.at..]
+                .split(|c| c.is_ascii_whitespace())
+                .filter(|w| !w.is_empty())
+                .count();
+            if left == 0 {
+                return Ok(());
+            }
+            let expected = match scalars {
+                true => format!("expected {n}"),
+                false => format!("expected {} for its list lengths", words - left),
+            };
+            Err(format!(
+                "{name} {i}: the row has {words} values, {expected} (one `{name}` per line)"
+            ))
+        }
+    }
+}
+
 fn read_vertices(element: &Element, body: &mut Body, cloud: &mut PlyCloud) -> Result<(), String> {
     let index = |n: &str| element.properties.iter().position(|p| p.name == n);
     let (Some(x), Some(y), Some(z)) = (index("x"), index("y"), index("z")) else {
@@ -516,17 +665,7 @@ fn read_vertices(element: &Element, body: &mut Body, cloud: &mut PlyCloud) -> Re
     let mut colours = colour.map(|_| Vec::with_capacity(element.count));
     let mut values = vec![0.0; element.properties.len()];
     for v in 0..element.count {
-        for (k, p) in element.properties.iter().enumerate() {
-            values[k] = match p.kind {
-                PropKind::Scalar(t) => body
-                    .value(t)
-                    .map_err(|m| format!("vertex {v}, `{}`: {m}", p.name))?,
-                PropKind::List(..) => {
-                    body.skip(p).map_err(|m| format!("vertex {v}: {m}"))?;
-                    0.0
-                }
-            };
-        }
+        read_record(element, v, body, &mut values)?;
         cloud.points.push([values[x], values[y], values[z]]);
         if let (Some(l), Some(labels)) = (label, labels.as_mut()) {
             let value = values[l];
@@ -790,7 +929,21 @@ mod tests {
                     proptest::prop_assert_eq!(v.get(*name), Some(&Property::Double(p[k])));
                 }
             }
-            proptest::prop_assert_eq!(mine, cloud);
+            proptest::prop_assert_eq!(&mine, &cloud);
+            // Trailing whitespace is no data; anything else after the declared vertices is.
+            let mut padded = bytes.clone();
+            padded.extend(if ascii { &b"\n \r\n\t\n"[..] } else { &b""[..] });
+            proptest::prop_assert_eq!(read_ply(&padded, "t.ply").unwrap(), cloud);
+            let mut longer = bytes.clone();
+            longer.extend(if ascii { &b"1 2 3 0\n"[..] } else { &[0u8][..] });
+            let e = read_ply(&longer, "t.ply").unwrap_err().to_string();
+            proptest::prop_assert!(
+                e.starts_with("t.ply:") && e.contains(&format!(
+                    "after the declared {}",
+                    if n == 1 { "1 vertex".to_string() } else { format!("{n} vertices") }
+                )),
+                "{}", e
+            );
         }
 
         /// Any bytes, and any cut of a valid file: a typed error or a cloud, never a panic.
@@ -811,6 +964,87 @@ mod tests {
                 proptest::prop_assert!(e.to_string().starts_with("cut.ply:"));
             }
         }
+    }
+
+    #[test]
+    fn data_after_the_declared_elements_is_refused() {
+        let xyz = "property double x\nproperty double y\nproperty double z\n";
+        let ascii = |body: &str| {
+            let mut b = header("ascii", xyz, 2);
+            b.extend(body.bytes());
+            read_ply(&b, "a.ply").map_err(|e| e.to_string())
+        };
+        assert_eq!(ascii("1 2 3\n4 5 6\n\n  \n").unwrap().points.len(), 2);
+        assert_eq!(ascii("1 2 3\r\n4 5 6").unwrap().points.len(), 2);
+        let e = ascii("1 2 3\n4 5 6\n7 8 9\n10 11 12\n").unwrap_err();
+        assert!(
+            e.starts_with("a.ply:")
+                && e.contains("14 bytes (2 more lines) after the declared 2 vertices"),
+            "{e}"
+        );
+        // An element after the vertices is read too, and the file must end after it.
+        let mut b = header("ascii", xyz, 1);
+        b.splice(
+            b.len() - "end_header\n".len()..b.len() - "end_header\n".len(),
+            b"element face 1\nproperty list uchar int vertex_indices\n"
+                .iter()
+                .copied(),
+        );
+        b.extend(b"1 2 3\n3 0 0 0\n");
+        assert_eq!(read_ply(&b, "f.ply").unwrap().points, vec![[1.0, 2.0, 3.0]]);
+        b.extend(b"3 0 0 0\n");
+        let e = read_ply(&b, "f.ply").unwrap_err().to_string();
+        assert!(
+            e.contains("7 bytes (1 more line) after the declared 1 vertex and 1 `face` element"),
+            "{e}"
+        );
+        let mut b = header("binary_little_endian", xyz, 1);
+        b.extend([0u8; 24]);
+        assert!(read_ply(&b, "b.ply").is_ok());
+        b.extend([7u8; 5]);
+        let e = read_ply(&b, "b.ply").unwrap_err().to_string();
+        assert!(
+            e.starts_with("b.ply:") && e.contains("5 bytes after the declared 1 vertex"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn ascii_rows_are_one_element_per_line() {
+        let ascii = |body: &str| {
+            let mut b = header(
+                "ascii",
+                "property double x\nproperty double y\nproperty double z\nproperty int label\n",
+                2,
+            );
+            b.extend(body.bytes());
+            read_ply(&b, "a.ply").unwrap_err().to_string()
+        };
+        let e = ascii("1 2 3 0 7\n4 5 6 1\n");
+        assert!(
+            e.starts_with("a.ply:") && e.contains("vertex 0: the row has 5 values, expected 4"),
+            "{e}"
+        );
+        let e = ascii("1 2 3 0\n4 5 6 1 7\n");
+        assert!(
+            e.contains("vertex 1: the row has 5 values, expected 4"),
+            "{e}"
+        );
+        let e = ascii("1 2\n3 0\n4 5 6 1\n");
+        assert!(
+            e.contains("vertex 0, `z`: the row has 2 values, expected 4"),
+            "{e}"
+        );
+        let e = ascii("1 2 3 0 4 5 6 1\n");
+        assert!(
+            e.contains("vertex 0: the row has 8 values, expected 4"),
+            "{e}"
+        );
+        let e = ascii("1 2 3 0\n4 5 x 1\n");
+        assert!(
+            e.contains("vertex 1, `z`: expected a number, found `x`"),
+            "{e}"
+        );
     }
 
     #[test]
