@@ -201,22 +201,22 @@ fn study(
 }
 
 /// Refuses records that are not this study's: each trial's seed must be the one the scenario's
-/// seed gives its index, and each source must have one entry per pose of the sweep.
+/// seed gives its index, and each source's errors and the laser's point counts must have one
+/// entry per pose of the sweep. `records` are the file's lines, in order (`read_records`).
 fn belong(records: &[TrialRecord], s: &Scenario, file: &Path) -> Result<(), Failure> {
     let poses = s.sweep.motor_angles_deg().len();
-    for r in records {
-        let seed_ok = r.seed == digitus::study::trial_seed(s.seed, r.trial);
-        let shape_ok = r.failure.is_some() || r.error_deg.values().all(|v| v.len() == poses);
-        if !(seed_ok && shape_ok) {
+    for (i, r) in records.iter().enumerate() {
+        let why = if r.seed != digitus::study::trial_seed(s.seed, r.trial) {
+            Some("its seed is not the one the scenario's seed gives it".to_string())
+        } else {
+            r.shape_fault(poses)
+        };
+        if let Some(why) = why {
             return Err(input(anyhow!(
-                "{}: trial {} is not a trial of this study ({}); refusing to go on from it",
+                "{}:{}: trial {} is not a trial of this study ({why}); refusing to go on from it",
                 file.display(),
+                i + 1,
                 r.trial,
-                if seed_ok {
-                    format!("expected {poses} poses per source")
-                } else {
-                    "its seed is not the one the scenario's seed gives it".to_string()
-                }
             )));
         }
     }

@@ -14,6 +14,7 @@ pub fn trial_seed(seed: u64, index: u64) -> u64 {
 
 /// What one trial contributes to a study (one line of `trials.jsonl`). Angles in degrees.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrialRecord {
     pub trial: u64,
     pub seed: u64,
@@ -44,6 +45,33 @@ impl TrialRecord {
             .map(|e| e[phalanx])
             .collect();
         (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+    }
+
+    /// Why this record cannot be a trial of a sweep of `poses` poses, if it cannot: a trial
+    /// that ran has one entry per pose in every source's errors and in the laser's point
+    /// counts (a failed trial has none).
+    pub fn shape_fault(&self, poses: usize) -> Option<String> {
+        let lists = self
+            .error_deg
+            .iter()
+            .map(|(source, v)| (format!("error_deg.{source}"), v.len()))
+            .chain([("laser_points".to_string(), self.laser_points.len())]);
+        for (key, n) in lists {
+            match self.failure {
+                Some(_) if n != 0 => {
+                    return Some(format!(
+                        "{key} has {n} entries, expected none: the trial failed as a whole"
+                    ));
+                }
+                None if n != poses => {
+                    return Some(format!(
+                        "{key} has {n} entries, expected {poses}, one per pose of the sweep"
+                    ));
+                }
+                _ => {}
+            }
+        }
+        None
     }
 
     /// The record of a trial whose run could not be made at all.
@@ -102,5 +130,58 @@ mod tests {
         assert_eq!(trial_seed(7, 3), trial_seed(7, 3));
         assert_ne!(trial_seed(7, 3), trial_seed(7, 4));
         assert_ne!(trial_seed(7, 3), trial_seed(8, 3));
+    }
+
+    fn record(poses: usize) -> TrialRecord {
+        TrialRecord {
+            error_deg: PerSource::from_fn(|_| vec![None; poses]),
+            laser_points: vec![None; poses],
+            failure: None,
+            ..TrialRecord::failed(2, 5, String::new())
+        }
+    }
+
+    #[test]
+    fn a_record_has_one_entry_per_pose_in_every_list() {
+        assert_eq!(record(3).shape_fault(3), None);
+        assert_eq!(TrialRecord::failed(2, 5, "x".into()).shape_fault(3), None);
+        let mut failed = record(3);
+        failed.failure = Some("x".into());
+        let why = failed.shape_fault(3).unwrap();
+        assert!(
+            why.contains("error_deg.laser has 3 entries, expected none"),
+            "{why}"
+        );
+        let mut r = record(3);
+        r.laser_points.pop();
+        let why = r.shape_fault(3).unwrap();
+        assert!(
+            why.contains("laser_points has 2 entries, expected 3"),
+            "{why}"
+        );
+        r.laser_points.extend([None, None]);
+        let why = r.shape_fault(3).unwrap();
+        assert!(why.contains("laser_points has 4 entries"), "{why}");
+        let mut r = record(3);
+        r.error_deg.white_light.push(None);
+        let why = r.shape_fault(3).unwrap();
+        assert!(
+            why.contains("error_deg.white_light has 4 entries, expected 3"),
+            "{why}"
+        );
+    }
+
+    #[test]
+    fn unknown_fields_of_a_record_are_refused() {
+        let mut v = serde_json::to_value(record(2)).unwrap();
+        assert_eq!(
+            serde_json::from_value::<TrialRecord>(v.clone()).unwrap(),
+            record(2)
+        );
+        v["bogus"] = serde_json::json!(1);
+        let e = serde_json::from_value::<TrialRecord>(v)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `bogus`"), "{e}");
     }
 }

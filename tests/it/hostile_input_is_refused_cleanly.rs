@@ -453,6 +453,81 @@ fn resume_refuses_another_studys_records() {
     );
 }
 
+/// `--resume` and `merge` refuse a record that does not fit the sweep (a laser point count per
+/// pose) or has a field a record does not, naming the file and line, and leave the file as is.
+#[test]
+fn study_records_must_fit_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let study = |extra: &[&str]| {
+        let mut args = vec![
+            "montecarlo",
+            "scenarios/ci/ideal.toml",
+            "--trials",
+            "2",
+            "--threads",
+            "2",
+            "--no-rrd",
+            "--out",
+            a.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        digitus_within(&root(), &args, Duration::from_secs(300))
+    };
+    succeeds(study(&[]));
+    let trials = a.join("trials.jsonl");
+    let good = std::fs::read_to_string(&trials).unwrap();
+    let records: Vec<serde_json::Value> = good
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let write = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut r = records.clone();
+        edit(&mut r[1]);
+        let text: String = r.iter().map(|r| format!("{r}\n")).collect();
+        std::fs::write(&trials, &text).unwrap();
+        text
+    };
+    let merge = |out: &str| {
+        digitus_within(
+            &root(),
+            &[
+                "merge",
+                a.to_str().unwrap(),
+                "--out",
+                dir.path().join(out).to_str().unwrap(),
+            ],
+            Duration::from_secs(60),
+        )
+    };
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(Edit, &str); 3] = [
+        (
+            |r| {
+                r["laser_points"].as_array_mut().unwrap().pop();
+            },
+            "laser_points has 5 entries, expected 6",
+        ),
+        (
+            |r| {
+                let first = r["laser_points"][0].clone();
+                r["laser_points"].as_array_mut().unwrap().push(first);
+            },
+            "laser_points has 7 entries, expected 6",
+        ),
+        (
+            |r| r["bogus"] = serde_json::json!(1),
+            "unknown field `bogus`",
+        ),
+    ];
+    for (k, (edit, why)) in cases.into_iter().enumerate() {
+        let text = write(&edit);
+        fails_with(&study(&["--resume"]), 2, &["trials.jsonl:2", why]);
+        assert_eq!(std::fs::read_to_string(&trials).unwrap(), text);
+        fails_with(&merge(&format!("m{k}")), 2, &["trials.jsonl:2", why]);
+    }
+}
+
 /// A write that fails part-way (here the file-size limit, `ulimit -f`, standing in for a full
 /// disk) fails the command with the file named and leaves no temporary file behind.
 #[test]
