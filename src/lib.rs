@@ -7,6 +7,7 @@
 //! keyed by them, [`PerPhalanx`] and [`PerSource`].
 //! The library never prints; the `digitus` binary (`src/main.rs`, `src/cli/`) does.
 
+mod csv_line;
 pub mod exchange;
 pub mod input;
 pub mod instrument;

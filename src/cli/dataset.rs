@@ -161,10 +161,29 @@ pub(crate) fn score(
             points: vec![None; r.len()],
         };
     let mount_truth = PerPhalanx::from_array(truth.inclinometer_joint_deg.clone());
-    let inclinometer = inclinometer_sweep(
+    let mut inclinometer = inclinometer_sweep(
         readings.as_ref().map(Vec::as_slice),
         mount_truth.as_ref().map(Vec::as_slice),
     );
+    // A pose without an inclination is one whose cell the file leaves empty: say so, with the
+    // file, the motor angle and the mounting, rather than guess why the sensor read none.
+    for (k, a) in inclinometer.angles.iter_mut().enumerate() {
+        let empty: Vec<&str> = Phalanx::ALL
+            .iter()
+            .filter(|&&p| readings[p][k].is_none())
+            .map(|p| p.name())
+            .collect();
+        if a.is_err() && !empty.is_empty() {
+            *a = Err(format!(
+                "{}: no inclination_deg at {}° on the {} mounting{} (the cell is empty: the \
+                 sensor read none)",
+                csv_path.display(),
+                motor[k],
+                empty.join(" and "),
+                if empty.len() > 1 { "s" } else { "" }
+            ));
+        }
+    }
     let mut report = report_from(
         s,
         truth.seed,

@@ -279,28 +279,54 @@ pub fn write_inclinometer_csv(
 }
 
 /// Reads `inclinometer.csv` for the sweep's motor angles: per mounting and pose, the reading
-/// (None where the file has none). `file` names it in errors.
+/// (None where the file's cell is empty: the sensor read none). `file` names it in errors,
+/// with the line: the header must be [`INCLINOMETER_COLUMNS`], and every motor angle of the
+/// sweep must have exactly one row per mounting.
 pub fn read_inclinometer_csv(
     bytes: &[u8],
     file: &str,
     motor: &[f64],
 ) -> Result<PerPhalanx<Vec<Option<f64>>>, ExchangeError> {
+    let doc = |message: String| ExchangeError::Document {
+        file: file.to_string(),
+        message,
+    };
     let mut r = csv::Reader::from_reader(bytes);
+    let expected = INCLINOMETER_COLUMNS.join(",");
+    let header = r
+        .headers()
+        .map_err(|e| doc(format!("line 1: expected the header `{expected}`: {e}")))?;
+    if header.iter().ne(INCLINOMETER_COLUMNS) {
+        return Err(doc(format!(
+            "line 1: expected the header `{expected}`, found `{}`",
+            header.iter().collect::<Vec<_>>().join(",")
+        )));
+    }
     let mut out = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
-    let mut row_of = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
-    for (i, rec) in r.records().enumerate() {
-        let row = i + 2;
-        let rec = rec.map_err(|e| ExchangeError::Document {
-            file: file.to_string(),
-            message: format!("row {row}: {e}"),
-        })?;
-        let bad = |what: &str| ExchangeError::Document {
-            file: file.to_string(),
-            message: format!(
-                "row {row}: expected {what}, found `{}`",
+    let mut line_of = PerPhalanx::from_fn(|_| vec![None; motor.len()]);
+    let mut rec = csv::StringRecord::new();
+    loop {
+        match r.read_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                let line = crate::csv_line::line(bytes, e.position().unwrap_or(r.position()));
+                return Err(doc(format!("line {line}: {e}")));
+            }
+        }
+        let line = crate::csv_line::line(bytes, rec.position().unwrap_or(r.position()));
+        let bad = |what: &str| {
+            doc(format!(
+                "line {line}: expected {what}, found `{}`",
                 rec.iter().collect::<Vec<_>>().join(",")
-            ),
+            ))
         };
+        if rec.len() != INCLINOMETER_COLUMNS.len() {
+            return Err(bad(&format!(
+                "{} columns ({expected})",
+                INCLINOMETER_COLUMNS.len()
+            )));
+        }
         let m: f64 = rec
             .get(0)
             .and_then(|v| v.parse().ok())
@@ -310,19 +336,12 @@ pub fn read_inclinometer_csv(
             .get(1)
             .and_then(|v| v.parse().ok())
             .ok_or_else(|| bad("a mounting: proximal, medial or distal"))?;
-        if rec.len() != INCLINOMETER_COLUMNS.len() {
+        if let Some(first) = line_of[mounting][k] {
             return Err(bad(&format!(
-                "{} columns ({})",
-                INCLINOMETER_COLUMNS.len(),
-                INCLINOMETER_COLUMNS.join(",")
+                "one reading per motor angle and mounting (line {first} already gives {m}° on the {mounting})"
             )));
         }
-        if let Some(first) = row_of[mounting][k] {
-            return Err(bad(&format!(
-                "one reading per motor angle and mounting (row {first} already gives {m}° on the {mounting})"
-            )));
-        }
-        row_of[mounting][k] = Some(row);
+        line_of[mounting][k] = Some(line);
         out[mounting][k] = match rec.get(2).unwrap_or("") {
             "" => None,
             v => Some(
@@ -332,6 +351,26 @@ pub fn read_inclinometer_csv(
                     .ok_or_else(|| bad("an inclination_deg: a finite angle within ±360°"))?,
             ),
         };
+    }
+    let missing: Vec<String> = line_of
+        .iter()
+        .flat_map(|(mounting, lines)| {
+            lines
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.is_none())
+                .map(move |(k, _)| format!("{}° on the {mounting}", motor[k]))
+        })
+        .collect();
+    if let Some(first) = missing.first() {
+        let more = match missing.len() {
+            1 => String::new(),
+            n => format!(" and {} more", n - 1),
+        };
+        return Err(doc(format!(
+            "no row for motor_deg {first} mounting{more}: expected one row per motor angle of the \
+             sweep and mounting (an empty inclination_deg where the sensor read none)"
+        )));
     }
     Ok(out)
 }
@@ -448,7 +487,95 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(
-            e.contains("i.csv") && e.contains("row 2") && e.contains("motor angle of the sweep"),
+            e.contains("i.csv") && e.contains("line 2") && e.contains("motor angle of the sweep"),
+            "{e}"
+        );
+    }
+
+    /// The rows of `inclinometer.csv` for motor angles 0 and 18, every mounting read.
+    fn full_table() -> String {
+        let mut t = INCLINOMETER_COLUMNS.join(",") + "\n";
+        for mounting in ["proximal", "medial", "distal"] {
+            for m in [0, 18] {
+                t += &format!("{m},{mounting},{m}.5\n");
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn every_motor_angle_and_mounting_needs_its_row() {
+        let motor = [0.0, 18.0];
+        let read = |t: &str| read_inclinometer_csv(t.as_bytes(), "i.csv", &motor);
+        let all = read(&full_table()).unwrap();
+        assert_eq!(all.medial, vec![Some(0.5), Some(18.5)]);
+        // An empty cell is a reading of none, as the writer writes it.
+        let empty = read(&full_table().replace("18,medial,18.5", "18,medial,")).unwrap();
+        assert_eq!(empty.medial, vec![Some(0.5), None]);
+        let e = read(&full_table().replace("18,medial,18.5\n", ""))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("i.csv:")
+                && e.contains("no row for motor_deg 18° on the medial mounting"),
+            "{e}"
+        );
+        let e = read(INCLINOMETER_COLUMNS.join(",").as_str())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("no row for motor_deg 0° on the proximal mounting and 5 more"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_inclinometer_header_must_be_its_columns() {
+        let motor = [0.0, 18.0];
+        let body = full_table().split_once('\n').unwrap().1.to_string();
+        for header in [
+            "a,b,c",
+            "inclination_deg,mounting,motor_deg",
+            "motor_deg,mounting",
+            "motor_deg,mounting,inclination_deg,extra",
+            "",
+        ] {
+            let e = read_inclinometer_csv(format!("{header}\n{body}").as_bytes(), "i.csv", &motor)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(
+                    "i.csv: line 1: expected the header `motor_deg,mounting,inclination_deg`"
+                ),
+                "{header}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn csv_errors_give_the_line_of_the_file() {
+        let motor = [0.0, 18.0];
+        // Blank lines are skipped by the reader but are lines of the file.
+        let t = full_table()
+            .replace("\n18,medial", "\n\n\n18,medial")
+            .replace("18,medial,18.5", "18,medial,abc");
+        let e = read_inclinometer_csv(t.as_bytes(), "i.csv", &motor)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 7: expected an inclination_deg"), "{e}");
+        let t = full_table()
+            .replace("\n18,medial", "\n\n18,medial")
+            .replace("18,medial,18.5", "18,medial");
+        let e = read_inclinometer_csv(t.as_bytes(), "i.csv", &motor)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("i.csv: line 6:"), "{e}");
+        let t = full_table().replace("0,distal,0.5", "\n18,proximal,1");
+        let e = read_inclinometer_csv(t.as_bytes(), "i.csv", &motor)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 7: expected one reading per motor angle and mounting (line 3 already"),
             "{e}"
         );
     }

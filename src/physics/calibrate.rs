@@ -50,9 +50,22 @@ impl TargetCurves {
             .collect::<Result<_, _>>()?;
         let mut motor_deg = Vec::new();
         let mut joints_deg = Vec::new();
-        for (row, rec) in rdr.records().enumerate() {
-            let line = row + 2;
-            let rec = rec.map_err(|e| err(format!("line {line}: {e}")))?;
+        let mut rec = csv::StringRecord::new();
+        loop {
+            // The line of the file, not the record's index: the reader skips blank lines.
+            match rdr.read_record(&mut rec) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    let line = crate::csv_line::line(
+                        text.as_bytes(),
+                        e.position().unwrap_or(rdr.position()),
+                    );
+                    return Err(err(format!("line {line}: {e}")));
+                }
+            }
+            let line =
+                crate::csv_line::line(text.as_bytes(), rec.position().unwrap_or(rdr.position()));
             let mut v = [0.0; 4];
             for (k, &c) in cols.iter().enumerate() {
                 let cell = rec.get(c).unwrap_or("");
@@ -520,4 +533,31 @@ pub fn compare_to_target(
     target: &TargetCurves,
 ) -> Result<([f64; 3], [f64; 3]), PhysicsError> {
     curve_stats(&Mechanism::from_scenario(s), target)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_give_the_line_of_the_file_not_the_record() {
+        let text = "motor_deg,proximal_deg,medial_deg,distal_deg\n0,1,2,3\n\n\n1,1,2,3\n2,1,x,3\n";
+        let e = TargetCurves::from_csv(text, "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("t.csv") && e.contains("line 6, column `medial_deg`"),
+            "{e}"
+        );
+        let text = "motor_deg,proximal_deg,medial_deg,distal_deg\n0,1,2,3\n\n1,1,2\n";
+        let e = TargetCurves::from_csv(text, "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 4:"), "{e}");
+        let text = "motor_deg,proximal_deg,medial_deg,distal_deg\n0,1,2,3\n\n0,1,2,3\n";
+        let e = TargetCurves::from_csv(text, "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 4: motor_deg must increase"), "{e}");
+    }
 }

@@ -269,13 +269,79 @@ fn a_tampered_dataset_is_refused_with_file_and_key() {
     let cells: Vec<&str> = first.split(',').collect();
     let nan = csv.replacen(&first, &format!("{},{},NaN", cells[0], cells[1]), 1);
     std::fs::write(&csv_path, nan).unwrap();
-    fails_with(&score("d"), 2, &["inclinometer.csv", "row 2", "finite"]);
+    fails_with(&score("d"), 2, &["inclinometer.csv", "line 2", "finite"]);
     std::fs::write(&csv_path, format!("{csv}{first}\n")).unwrap();
     fails_with(
         &score("e"),
         2,
         &["inclinometer.csv", "one reading per motor angle"],
     );
+}
+
+/// `inclinometer.csv` must have its header and one row per motor angle and mounting; an
+/// empty cell fails its pose naming the file, and errors give the line of the file.
+#[test]
+fn the_inclinometer_table_is_checked_row_by_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = quick_dataset(dir.path());
+    let est = dir.path().join("est.json");
+    std::fs::write(&est, r#"{"poses": []}"#).unwrap();
+    let score = |out: &str| score(&ds, &est, &dir.path().join(out));
+    let csv_path = ds.join("inclinometer.csv");
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    let second: Vec<&str> = lines[2].split(',').collect();
+    let (motor, mounting) = (second[0], second[1]);
+    // A missing row (was defaulted and blamed on gravity).
+    std::fs::write(&csv_path, csv.replacen(&format!("{}\n", lines[2]), "", 1)).unwrap();
+    fails_with(
+        &score("a"),
+        2,
+        &[
+            "inclinometer.csv",
+            &format!("no row for motor_deg {motor}° on the {mounting} mounting"),
+        ],
+    );
+    // A header that is not the columns.
+    std::fs::write(
+        &csv_path,
+        csv.replacen(
+            "motor_deg,mounting,inclination_deg",
+            "motor,mounting,inclination_deg",
+            1,
+        ),
+    )
+    .unwrap();
+    fails_with(
+        &score("b"),
+        2,
+        &[
+            "inclinometer.csv",
+            "line 1",
+            "expected the header `motor_deg,mounting,inclination_deg`",
+        ],
+    );
+    // Blank lines count: the bad row is on line 6 of the file.
+    let bad = format!("{},{},abc", second[0], second[1]);
+    std::fs::write(
+        &csv_path,
+        csv.replacen(&format!("{}\n", lines[2]), &format!("\n\n\n{bad}\n"), 1),
+    )
+    .unwrap();
+    fails_with(&score("c"), 2, &["inclinometer.csv", "line 6", &bad]);
+    // An empty cell fails its pose, naming the file, the motor angle and the mounting.
+    std::fs::write(
+        &csv_path,
+        csv.replacen(lines[2], &format!("{motor},{mounting},"), 1),
+    )
+    .unwrap();
+    let out = dir.path().join("d");
+    fails_with(&score("d"), 1, &["failed"]);
+    let report = std::fs::read_to_string(out.join("report.json")).unwrap();
+    let why =
+        format!("inclinometer.csv: no inclination_deg at {motor}° on the {mounting} mounting");
+    assert!(report.contains(&why), "expected `{why}` in {report}");
+    assert!(!report.contains("gravity has no component"), "{report}");
 }
 
 /// Estimates with a degenerate axis or an absurd angle fail their pose with the reason, and a
