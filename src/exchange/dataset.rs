@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use super::error::ExchangeError;
 use super::pose_at;
-use super::reconstruct::{axes_of, joint_deg_of};
+use super::reconstruct::{axes_of, joint_deg_of, known_keys};
 use crate::reconstruct::PoseEstimate;
 use crate::scenario::Scenario;
 use crate::{PerPhalanx, Phalanx, Source};
@@ -78,6 +78,7 @@ pub const ESTIMATES_HELP: &str = "score with `digitus score DIR --estimates EST.
 /// `truth/truth.json`. Joint angles in degrees per pose: proximal, medial, distal; the proximal
 /// one absolute (scoring makes it relative to each source's reference pose).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DatasetTruth {
     pub scenario: Scenario,
     pub seed: u64,
@@ -169,6 +170,7 @@ pub fn read_estimates(bytes: &[u8], file: &str, motor: &[f64]) -> Result<Estimat
         .get("poses")
         .and_then(Value::as_array)
         .ok_or_else(|| doc("expected {\"poses\": [ … ]} at the top".into()))?;
+    known_keys(&v, &["poses"], "").map_err(doc)?;
     let mut problems = Vec::new();
     let laser = estimates_of(file, entries, Source::Laser, motor, &mut problems);
     let white_light = estimates_of(file, entries, Source::WhiteLight, motor, &mut problems);
@@ -178,6 +180,9 @@ pub fn read_estimates(bytes: &[u8], file: &str, motor: &[f64]) -> Result<Estimat
         problems,
     })
 }
+
+/// The keys of an estimates file's entry.
+const ENTRY_KEYS: [&str; 4] = ["source", "motor_deg", "joint_deg", "axes"];
 
 fn found(v: Option<&Value>) -> String {
     v.map_or("nothing".to_string(), |v| v.to_string())
@@ -222,9 +227,11 @@ fn estimates_of(
             ));
             continue;
         };
-        let parsed = e
-            .get("joint_deg")
-            .ok_or_else(|| format!("{at}: joint_deg: missing"))
+        let parsed = known_keys(e, &ENTRY_KEYS, &at)
+            .and_then(|()| {
+                e.get("joint_deg")
+                    .ok_or_else(|| format!("{at}: joint_deg: missing"))
+            })
             .and_then(|j| joint_deg_of(j, &format!("{at}: joint_deg")))
             .and_then(|joint_deg| {
                 let axes = match e.get("axes") {
@@ -576,6 +583,65 @@ mod tests {
             .to_string();
         assert!(
             e.contains("line 7: expected one reading per motor angle and mounting (line 3 already"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unknown_keys_of_an_estimates_file_are_named() {
+        let motor = [0.0];
+        let entry =
+            r#"{"source":"laser","motor_deg":0,"joint_deg":{"proximal":0,"medial":1,"distal":2}"#;
+        let read = |text: String| read_estimates(text.as_bytes(), "e.json", &motor);
+        let ok = read(format!(r#"{{"poses":[{entry}}}]}}"#)).unwrap();
+        assert!(ok.laser[0].is_ok() && ok.problems.is_empty());
+        let e = read(format!(r#"{{"poses":[{entry}}}],"bogus":1}}"#))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("e.json:") && e.contains("unknown key `bogus` at the top"),
+            "{e}"
+        );
+        let e = read(format!(r#"{{"poses":[{entry},"jointdeg":{{}}}}]}}"#)).unwrap();
+        let why = e.laser[0].as_ref().unwrap_err();
+        assert!(
+            why.contains("e.json: poses[0]: unknown key `jointdeg`"),
+            "{why}"
+        );
+        let thumb = entry.replace("\"distal\":2", "\"distal\":2,\"thumb\":5");
+        let e = read(format!(r#"{{"poses":[{thumb}}}]}}"#)).unwrap();
+        let why = e.laser[0].as_ref().unwrap_err();
+        assert!(
+            why.contains("poses[0]: joint_deg: unknown key `thumb`"),
+            "{why}"
+        );
+        let axes = r#","axes":[[1,0,0],[1,0,0],{"direction":[1,0,0],"dir":[0,1,0]}]"#;
+        let e = read(format!(r#"{{"poses":[{entry}{axes}}}]}}"#)).unwrap();
+        let why = e.laser[0].as_ref().unwrap_err();
+        assert!(why.contains("axes[2]: unknown key `dir`"), "{why}");
+    }
+
+    #[test]
+    fn unknown_keys_of_a_dataset_truth_are_refused() {
+        let scenario =
+            crate::scenario::load_file(std::path::Path::new("scenarios/ci/quick.toml")).unwrap();
+        let n = scenario.sweep.motor_angles_deg().len();
+        let truth = DatasetTruth {
+            motor_deg: scenario.sweep.motor_angles_deg(),
+            scenario,
+            seed: 1,
+            laser_joint_deg: vec![[0.0; 3]; n],
+            white_light_joint_deg: vec![[0.0; 3]; n],
+            inclinometer_joint_deg: std::array::from_fn(|_| vec![[0.0; 3]; n]),
+            nominal_joint_deg: vec![[0.0; 3]; n],
+        };
+        let mut v = serde_json::to_value(&truth).unwrap();
+        let read = |v: &Value| DatasetTruth::read(v.to_string().as_bytes(), "truth.json");
+        assert_eq!(read(&v).unwrap(), truth);
+        v["bogus"] = Value::from(1);
+        let e = read(&v).unwrap_err().to_string();
+        assert!(
+            e.starts_with("truth.json:") && e.contains("unknown field `bogus`"),
             "{e}"
         );
     }

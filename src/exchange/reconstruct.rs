@@ -74,8 +74,35 @@ fn number(v: &Value, what: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("{what}: expected a finite number, found {v}"))
 }
 
+/// Refuses a key of the object `v` that is not one of `known`: a misspelt key is not silently
+/// ignored. `what` names the place in messages (empty: the top of the document).
+pub(super) fn known_keys(v: &Value, known: &[&str], what: &str) -> Result<(), String> {
+    let Some(unknown) = v
+        .as_object()
+        .and_then(|o| o.keys().find(|k| !known.contains(&k.as_str())))
+    else {
+        return Ok(());
+    };
+    let place = match what {
+        "" => format!("unknown key `{unknown}` at the top"),
+        w => format!("{w}: unknown key `{unknown}`"),
+    };
+    Err(format!(
+        "{place}: expected only {}",
+        known
+            .iter()
+            .map(|k| format!("\"{k}\""))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ))
+}
+
+/// The keys of an [`AxisDocument`].
+const AXIS_KEYS: [&str; 5] = ["phalanx", "start_mm", "end_mm", "direction", "radius_mm"];
+
 /// `[x, y, z]` (or `{"direction": [x, y, z], …}`, an axis of a [`ReconstructDocument`]).
 pub(super) fn vector(v: &Value, what: &str) -> Result<[f64; 3], String> {
+    known_keys(v, &AXIS_KEYS, what)?;
     let v = v.get("direction").unwrap_or(v);
     let a = v
         .as_array()
@@ -112,6 +139,7 @@ pub fn joint_deg_of(v: &Value, what: &str) -> Result<[f64; 3], String> {
             "{what}: expected {{\"proximal\":…, \"medial\":…, \"distal\":…}}, found {v}"
         ));
     }
+    known_keys(v, &Phalanx::ALL.map(Phalanx::name), what)?;
     let get = |p: Phalanx| {
         let k = p.name();
         let at = format!("{what}.{k}");
@@ -147,7 +175,27 @@ pub(super) fn axes_of(a: &Value, what: &str) -> Result<[[f64; 3]; 3], String> {
     ])
 }
 
-/// A reconstructor's standard output: one pose's estimate, in either accepted shape.
+/// The keys of a [`ReconstructDocument`], and of its poses (either status).
+const DOCUMENT_KEYS: [&str; 6] = [
+    "finger",
+    "instrument",
+    "method",
+    "plane_normal",
+    "reference_pose",
+    "poses",
+];
+const POSE_KEYS: [&str; 7] = [
+    "status",
+    "file",
+    "joint_deg",
+    "axes",
+    "diagnostics",
+    "split",
+    "error",
+];
+
+/// A reconstructor's standard output: one pose's estimate, in either accepted shape. A key
+/// neither shape has is refused.
 pub fn parse_reconstructor_output(stdout: &[u8]) -> Result<PoseEstimate, String> {
     let text = String::from_utf8_lossy(stdout);
     let v: Value = serde_json::from_str(text.trim()).map_err(|e| {
@@ -159,11 +207,13 @@ pub fn parse_reconstructor_output(stdout: &[u8]) -> Result<PoseEstimate, String>
     // A `digitus reconstruct --json` document of one file.
     let pose = match v.get("poses") {
         Some(p) => {
+            known_keys(&v, &DOCUMENT_KEYS, "")?;
             let p = p
                 .as_array()
                 .filter(|a| a.len() == 1)
                 .ok_or("poses: expected exactly one pose")?;
             let p = &p[0];
+            known_keys(p, &POSE_KEYS, "poses[0]")?;
             if let Some(status) = p.get("status").and_then(Value::as_str)
                 && status != "ok"
             {
@@ -172,7 +222,10 @@ pub fn parse_reconstructor_output(stdout: &[u8]) -> Result<PoseEstimate, String>
             }
             p.clone()
         }
-        None => v,
+        None => {
+            known_keys(&v, &["joint_deg", "axes"], "")?;
+            v
+        }
     };
     let joint_deg = joint_deg_of(
         pose.get("joint_deg").ok_or("joint_deg: missing")?,
@@ -258,5 +311,81 @@ mod tests {
             e.contains("did not reconstruct") && e.contains("few points"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn unknown_keys_are_named_in_either_shape() {
+        let joints = r#"{"proximal":1,"medial":2,"distal":3}"#;
+        for (text, key) in [
+            (
+                format!(r#"{{"joint_deg":{joints},"bogus":1}}"#),
+                "unknown key `bogus` at the top",
+            ),
+            (
+                format!(r#"{{"jointdeg":{joints}}}"#),
+                "unknown key `jointdeg` at the top",
+            ),
+            (
+                r#"{"joint_deg":{"proximal":1,"medial":2,"distal":3,"thumb":5}}"#.to_string(),
+                "joint_deg: unknown key `thumb`",
+            ),
+            (
+                format!(
+                    r#"{{"joint_deg":{joints},"axes":[[1,0,0],[0,1,0],{{"direction":[0,0,1],"x":0}}]}}"#
+                ),
+                "axes[2]: unknown key `x`",
+            ),
+            (
+                format!(r#"{{"poses":[{{"status":"ok","joint_deg":{joints}}}],"extra":0}}"#),
+                "unknown key `extra` at the top",
+            ),
+            (
+                format!(r#"{{"poses":[{{"status":"ok","joint_deg":{joints},"note":""}}]}}"#),
+                "poses[0]: unknown key `note`",
+            ),
+        ] {
+            let e = parse_reconstructor_output(text.as_bytes()).unwrap_err();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        // Every key of a `digitus reconstruct --json` document is known.
+        let doc = ReconstructDocument {
+            finger: "f.toml".into(),
+            instrument: "laser",
+            method: FitMethod::default(),
+            plane_normal: Some([0.0, 0.0, 1.0]),
+            reference_pose: Some(0),
+            poses: vec![PoseDocument::Ok {
+                file: "p.ply".into(),
+                joint_deg: Some(PerPhalanx::from_array([1.0, 2.0, 3.0])),
+                axes: Phalanx::ALL
+                    .iter()
+                    .map(|&phalanx| AxisDocument {
+                        phalanx,
+                        start_mm: [0.0; 3],
+                        end_mm: [1.0, 0.0, 0.0],
+                        direction: [1.0, 0.0, 0.0],
+                        radius_mm: 8.0,
+                    })
+                    .collect(),
+                diagnostics: Box::new(FitDiagnostics {
+                    method: FitMethod::default(),
+                    points: [10; 3],
+                    residual_rms_mm: [0.1; 3],
+                    robust_sigma_mm: [0.1; 3],
+                    off_surface_fraction: [0.0; 3],
+                    coplanarity_mm: 0.0,
+                    hinge_gap_mm: [0.0; 2],
+                    band_points_removed: 0,
+                    evaluations: 1,
+                    converged: true,
+                    termination: "converged".into(),
+                    condition_number: 1.0,
+                }),
+                split: None,
+            }],
+        };
+        let p =
+            parse_reconstructor_output(serde_json::to_string(&doc).unwrap().as_bytes()).unwrap();
+        assert_eq!(p.joint_deg, [1.0, 2.0, 3.0]);
     }
 }

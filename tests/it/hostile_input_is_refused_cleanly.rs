@@ -344,6 +344,44 @@ fn the_inclinometer_table_is_checked_row_by_row() {
     assert!(!report.contains("gravity has no component"), "{report}");
 }
 
+/// Keys an estimates file or a dataset's truth does not have are refused by name, not ignored.
+#[test]
+fn unknown_keys_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = quick_dataset(dir.path());
+    let est = dir.path().join("est.json");
+    let out = |name: &str| dir.path().join(name);
+    std::fs::write(&est, r#"{"poses": [], "bogus": 1}"#).unwrap();
+    fails_with(
+        &score(&ds, &est, &out("a")),
+        2,
+        &["est.json", "unknown key `bogus`"],
+    );
+    let entry = |extra: &str| {
+        format!(
+            r#"{{"poses": [{{"source":"laser","motor_deg":0,"joint_deg":{{"proximal":0,"medial":1,"distal":2{extra}}}}}]}}"#
+        )
+    };
+    std::fs::write(&est, entry(r#","thumb":5"#)).unwrap();
+    fails_with(&score(&ds, &est, &out("b")), 1, &["failed"]);
+    let report = std::fs::read_to_string(out("b").join("report.json")).unwrap();
+    assert!(
+        report.contains("poses[0]: joint_deg: unknown key `thumb`"),
+        "{report}"
+    );
+    std::fs::write(&est, entry("")).unwrap();
+    let truth_path = ds.join("truth/truth.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth_path).unwrap()).unwrap();
+    v["bogus"] = serde_json::json!(1);
+    std::fs::write(&truth_path, v.to_string()).unwrap();
+    fails_with(
+        &score(&ds, &est, &out("c")),
+        2,
+        &["truth.json", "unknown field `bogus`"],
+    );
+}
+
 /// Estimates with a degenerate axis or an absurd angle fail their pose with the reason, and a
 /// run or score where any pose failed exits 1 with everything written.
 #[test]
