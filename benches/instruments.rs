@@ -1,8 +1,11 @@
-//! Ray throughput of the scanners (target ≥ 2 M rays/s per core) and a full scan by both
-//! instruments of all 11 poses of paper.toml (target ≤ 1 s).
+//! Ray throughput of the scanners against paper.toml's as-built finger (meshes of about 250 000
+//! triangles; target ≥ 3 M rays/s per core) and against the ideal finger's closed-form cylinders
+//! (target ≥ 2 M rays/s per core), and a full scan by both instruments of all 11 poses.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use digitus::instrument::{Scene, laser_frame, scan_laser, scan_white_light, white_light_rig};
+use digitus::instrument::{
+    Links, Scene, laser_frame, scan_laser, scan_white_light, white_light_rig,
+};
 use digitus::physics::{Mechanism, RunConditions, simulate_sweep};
 
 fn bench(c: &mut Criterion) {
@@ -10,7 +13,15 @@ fn bench(c: &mut Criterion) {
     let s = digitus::scenario::load_file(&path).unwrap();
     let m = Mechanism::from_scenario(&s);
     let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+    let links = Links::from_scenario(&s, s.seed);
+    let triangles: usize = links.bodies.values().flatten().map(|b| b.triangles()).sum();
+    eprintln!("as-built finger: {triangles} triangles");
     let scenes: Vec<Scene> = sweep
+        .poses
+        .iter()
+        .map(|p| Scene::with_links(&m, &links, p, Some(s.instruments.table.offset_mm)))
+        .collect();
+    let ideal: Vec<Scene> = sweep
         .poses
         .iter()
         .map(|p| Scene::new(&m, p, Some(s.instruments.table.offset_mm)))
@@ -35,6 +46,28 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(rays));
     g.bench_function("white_light_pose_72_rays", |b| {
         b.iter(|| scan_white_light(&s.instruments.white_light, &scenes[4], &rig, &mut r).unwrap())
+    });
+    let rays = scan_laser(&s.instruments.laser, &ideal[4], &frame, &mut r)
+        .unwrap()
+        .rays as u64;
+    g.throughput(Throughput::Elements(rays));
+    g.bench_function("ideal_laser_pose_72_rays", |b| {
+        b.iter(|| scan_laser(&s.instruments.laser, &ideal[4], &frame, &mut r).unwrap())
+    });
+    let rays = scan_white_light(&s.instruments.white_light, &ideal[4], &rig, &mut r)
+        .unwrap()
+        .rays as u64;
+    g.throughput(Throughput::Elements(rays));
+    g.bench_function("ideal_white_light_pose_72_rays", |b| {
+        b.iter(|| scan_white_light(&s.instruments.white_light, &ideal[4], &rig, &mut r).unwrap())
+    });
+    g.finish();
+
+    // Making the as-built finger: three links tessellated and their hierarchies built.
+    let mut g = c.benchmark_group("links");
+    g.sample_size(10);
+    g.bench_function("paper_as_built_links", |b| {
+        b.iter(|| Links::from_scenario(&s, s.seed))
     });
     g.finish();
 

@@ -12,6 +12,7 @@ macro_rules! outln {
 mod calibrate;
 mod dataset;
 mod gate;
+mod mesh;
 mod montecarlo;
 mod output;
 mod reconstruct;
@@ -105,6 +106,16 @@ enum Command {
         /// Reconstruct with this program instead of the built-in pipeline.
         #[arg(long, value_name = "CMD ARGS")]
         reconstructor: Option<String>,
+    },
+    /// Write each link as the scanners see it (as built, the user's mesh, or the nominal
+    /// cylinder tessellated) as DIR/<phalanx>.stl: binary STL, mm, in the link frame.
+    Mesh {
+        scenario: PathBuf,
+        /// Seed of the random form error (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Simulate one sweep and print the true joint angles and inclinations per pose.
     Truth {
@@ -229,6 +240,11 @@ pub fn main() -> ExitCode {
             json,
         } => truth::run(&scenario, seed, json),
         Command::Validate { scenario } => validate::run(&scenario),
+        Command::Mesh {
+            scenario,
+            seed,
+            out,
+        } => mesh::run(&scenario, seed, &out),
         Command::Montecarlo(args) => montecarlo::run(args),
         Command::Merge { dirs, out } => montecarlo::merge(&dirs, &out),
         Command::Dataset {

@@ -282,4 +282,174 @@ mod tests {
         assert_eq!(back.triangles.len(), 4);
         assert!((back.volume() - t.volume()).abs() < 1e-9);
     }
+
+    /// The mesh as ASCII STL, OBJ and PLY text, written here from the formats' specifications.
+    fn ascii_stl(m: &TriangleMesh) -> String {
+        let mut s = String::from("solid t\n");
+        for t in &m.triangles {
+            s += "facet normal 0 0 0\n outer loop\n";
+            for &i in t {
+                let v = m.vertices[i as usize];
+                s += &format!("  vertex {} {} {}\n", v[0], v[1], v[2]);
+            }
+            s += " endloop\nendfacet\n";
+        }
+        s + "endsolid t\n"
+    }
+
+    fn obj(m: &TriangleMesh) -> String {
+        let mut s = String::from("# a tetrahedron\n");
+        for v in &m.vertices {
+            s += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+        }
+        for t in &m.triangles {
+            s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        s
+    }
+
+    fn ply(m: &TriangleMesh) -> String {
+        let mut s = format!(
+            "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            m.vertices.len(),
+            m.triangles.len()
+        );
+        for v in &m.vertices {
+            s += &format!("{} {} {}\n", v[0], v[1], v[2]);
+        }
+        for t in &m.triangles {
+            s += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+        }
+        s
+    }
+
+    #[test]
+    fn ascii_stl_obj_and_ply_round_trip() {
+        let t = tetrahedron();
+        for (text, file) in [
+            (ascii_stl(&t), "t.stl"),
+            (obj(&t), "t.obj"),
+            (ply(&t), "t.ply"),
+            (ply(&t), "T.PLY"),
+        ] {
+            let back = read_mesh(text.as_bytes(), file).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!(back.triangles.len(), 4, "{file}");
+            assert!((back.volume() - t.volume()).abs() < 1e-9, "{file}");
+        }
+        // A quad face is split into two triangles.
+        let cube = "ply\nformat ascii 1.0\nelement vertex 8\nproperty double x\nproperty double y\nproperty double z\nelement face 6\nproperty list uchar uint vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n0 3 2 1\n4 5 6 7\n0 1 5 4\n1 2 6 5\n2 3 7 6\n3 0 4 7\n";
+        let c = read_mesh(
+            cube.replace("0 3 2 1\n", "4 0 3 2 1\n")
+                .replace("\n4 5 6 7", "\n4 4 5 6 7")
+                .replace("\n0 1 5 4", "\n4 0 1 5 4")
+                .replace("\n1 2 6 5", "\n4 1 2 6 5")
+                .replace("\n2 3 7 6", "\n4 2 3 7 6")
+                .replace("\n3 0 4 7", "\n4 3 0 4 7")
+                .as_bytes(),
+            "cube.ply",
+        )
+        .unwrap();
+        assert_eq!(c.triangles.len(), 12);
+        assert!((c.volume() - 1.0).abs() < 1e-12);
+    }
+
+    /// One broken mesh per class, each refused with its fault.
+    #[test]
+    fn broken_meshes_are_refused_with_the_fault() {
+        let t = tetrahedron();
+        let stl = write_stl(&t).unwrap();
+        // An octahedron with one face missing.
+        let mut open = TriangleMesh {
+            vertices: vec![
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -1.0],
+            ],
+            triangles: vec![
+                [0, 2, 4],
+                [2, 1, 4],
+                [1, 3, 4],
+                [3, 0, 4],
+                [2, 0, 5],
+                [1, 2, 5],
+                [3, 1, 5],
+                [0, 3, 5],
+            ],
+        };
+        check_mesh(&open).unwrap();
+        open.triangles.pop();
+        let mut nan = t.clone();
+        nan.vertices[1][2] = f64::NAN;
+        let mut flipped = t.clone();
+        flipped.triangles[0].swap(1, 2);
+        let mut degenerate = t.clone();
+        degenerate.vertices.push([5.0, 0.0, 0.0]);
+        degenerate.triangles.push([0, 1, 4]);
+        let mut far = t.clone();
+        far.triangles[3] = [1, 2, 9];
+        let cases: Vec<(Vec<u8>, &str, &str)> = vec![
+            (Vec::new(), "empty.stl", "not a readable STL file"),
+            (b"solid e\nendsolid e\n".to_vec(), "empty.stl", "at least 4 triangles"),
+            (stl[..stl.len() - 7].to_vec(), "truncated.stl", "truncated"),
+            (ascii_stl(&open).into_bytes(), "open.stl", "not a closed surface"),
+            (obj(&open).into_bytes(), "open.obj", "not a closed surface"),
+            (ply(&nan).into_bytes(), "nan.ply", "expected finite coordinates"),
+            (ply(&flipped).into_bytes(), "flipped.ply", "inconsistent winding"),
+            (ply(&degenerate).into_bytes(), "degenerate.ply", "triangle 4: degenerate"),
+            (ply(&far).into_bytes(), "index.ply", "out of range"),
+            (b"v 0 0 0\nf 1 2 3\n".to_vec(), "bad.obj", "not a readable OBJ file"),
+            (ply(&t).replace("element face 4", "element face 9").into_bytes(), "short.ply", "face 4: the file ends inside it (truncated?)"),
+            (b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n".to_vec(), "cloud.ply", "no `face` element"),
+            (obj(&t).into_bytes(), "t.step", "expected a mesh file ending in .stl, .obj or .ply"),
+            (format!("{}3 0 1 2\n", ply(&t)).into_bytes(), "long.ply", "after the declared 4 vertices and 4 `face` elements"),
+        ];
+        for (bytes, file, fault) in cases {
+            let e = read_mesh(&bytes, file).expect_err(file).to_string();
+            assert!(e.starts_with(file), "{e}");
+            assert!(e.contains(fault), "{file}: expected `{fault}` in `{e}`");
+        }
+        // A vertex on an edge: the triangles through it are degenerate, however closed.
+        let mut squashed = t.clone();
+        squashed.vertices[3] = [5.0, 0.0, 0.0];
+        let e = check_mesh(&squashed).unwrap_err();
+        assert!(e.contains("triangle 1: degenerate"), "{e}");
+    }
+
+    proptest::proptest! {
+        /// Any bytes, under any of the three names: a mesh or an error, never a panic.
+        #[test]
+        fn any_bytes_give_a_mesh_or_an_error(
+            bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..400),
+            kind in 0usize..3,
+        ) {
+            let file = ["m.stl", "m.obj", "m.ply"][kind];
+            let _ = read_mesh(&bytes, file);
+        }
+
+        /// A valid file cut or with one byte changed: a mesh or an error, never a panic.
+        #[test]
+        fn damaged_files_give_a_mesh_or_an_error(
+            kind in 0usize..4,
+            cut in 0usize..2000,
+            at in 0usize..2000,
+            byte in proptest::num::u8::ANY,
+        ) {
+            let t = tetrahedron();
+            let (mut bytes, file) = match kind {
+                0 => (write_stl(&t).unwrap(), "m.stl"),
+                1 => (ascii_stl(&t).into_bytes(), "m.stl"),
+                2 => (obj(&t).into_bytes(), "m.obj"),
+                _ => (ply(&t).into_bytes(), "m.ply"),
+            };
+            if !bytes.is_empty() {
+                let i = at % bytes.len();
+                bytes[i] = byte;
+            }
+            bytes.truncate(cut.min(bytes.len()));
+            let _ = read_mesh(&bytes, file);
+        }
+    }
 }

@@ -742,6 +742,7 @@ pub(super) fn read_ply_faces(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3
     let Some(triangles) = triangles else {
         return Err("no `face` element: a point cloud, not a mesh".into());
     };
+    body.end(&header.elements)?;
     Ok((cloud.points, triangles))
 }
 

@@ -65,13 +65,13 @@ pub fn white_light_rig(s: &Scenario, seed: u64) -> Result<WhiteLightRig, Instrum
 fn acquire<T: Send>(
     s: &Scenario,
     seed: u64,
+    links: &Links,
     name: &str,
     poses: Option<&[usize]>,
     scan: impl Fn(&Scene, &mut rand_chacha::ChaCha12Rng) -> Result<T, InstrumentError> + Sync,
 ) -> Result<(TruthSweep, Vec<T>), InstrumentError> {
     let m = Mechanism::from_scenario(s);
     let truth = simulate_sweep(s, &RunConditions::draw(s, seed, name))?;
-    let links = Links::from_scenario(s, seed);
     let all: Vec<usize> = (0..truth.poses.len()).collect();
     let purpose = format!("instrument/{name}/noise");
     let scans = poses
@@ -88,7 +88,7 @@ fn acquire<T: Send>(
                         truth.poses.len()
                     ),
                 })?;
-            let scene = Scene::with_links(&m, &links, pose, Some(s.instruments.table.offset_mm));
+            let scene = Scene::with_links(&m, links, pose, Some(s.instruments.table.offset_mm));
             let mut r = rng::stream(seed, &purpose, k as u64);
             scan(&scene, &mut r)
         })
@@ -104,7 +104,8 @@ pub fn acquire_laser(
 ) -> Result<LaserRun, InstrumentError> {
     let frame = laser_frame(s, seed);
     let cfg = &s.instruments.laser;
-    let (truth, scans) = acquire(s, seed, "laser", poses, |scene, r| {
+    let links = Links::from_scenario(s, seed);
+    let (truth, scans) = acquire(s, seed, &links, "laser", poses, |scene, r| {
         scan_laser(cfg, scene, &frame, r)
     })?;
     Ok(LaserRun {
@@ -122,7 +123,8 @@ pub fn acquire_white_light(
 ) -> Result<WhiteLightRun, InstrumentError> {
     let rig = white_light_rig(s, seed)?;
     let cfg = &s.instruments.white_light;
-    let (truth, scans) = acquire(s, seed, "white_light", poses, |scene, r| {
+    let links = Links::from_scenario(s, seed);
+    let (truth, scans) = acquire(s, seed, &links, "white_light", poses, |scene, r| {
         scan_white_light(cfg, scene, &rig, r)
     })?;
     Ok(WhiteLightRun { truth, rig, scans })
@@ -135,23 +137,28 @@ pub type ColouredCloud = (Vec<[f64; 3]>, Vec<[u8; 3]>);
 
 /// The laser run as plain clouds (mm, arm frame), without the per-point truth: each pose's
 /// scan is reduced as soon as it is made, so a whole sweep holds a quarter of the memory.
+/// `links` are the finger's links for `seed` ([`Links::from_scenario`]), made once for every
+/// instrument of the run.
 pub fn acquire_laser_clouds(
     s: &Scenario,
     seed: u64,
+    links: &Links,
 ) -> Result<(TruthSweep, InstrumentFrame, Vec<LabelledClouds>), InstrumentError> {
     let frame = laser_frame(s, seed);
     let cfg = &s.instruments.laser;
-    let (truth, clouds) = acquire(s, seed, "laser", None, |scene, r| {
+    let (truth, clouds) = acquire(s, seed, links, "laser", None, |scene, r| {
         scan_laser_points(cfg, scene, &frame, r).map(|scan| scan.clouds_mm())
     })?;
     Ok((truth, frame, clouds))
 }
 
-/// The white-light run as plain coloured clouds (mm, rig frame), without the per-point truth.
+/// The white-light run as plain coloured clouds (mm, rig frame), without the per-point truth;
+/// `links` as for [`acquire_laser_clouds`].
 #[allow(clippy::type_complexity)]
 pub fn acquire_white_light_clouds(
     s: &Scenario,
     seed: u64,
+    links: &Links,
 ) -> Result<
     (
         TruthSweep,
@@ -162,7 +169,7 @@ pub fn acquire_white_light_clouds(
 > {
     let rig = white_light_rig(s, seed)?;
     let cfg = &s.instruments.white_light;
-    let (truth, clouds) = acquire(s, seed, "white_light", None, |scene, r| {
+    let (truth, clouds) = acquire(s, seed, links, "white_light", None, |scene, r| {
         scan_white_light_points(cfg, scene, &rig, r).map(|scan| (scan.points_mm(), scan.colours))
     })?;
     Ok((truth, rig, clouds))

@@ -18,6 +18,7 @@ use std::sync::Arc;
 use glam::DVec3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use wide::f64x4;
 
 use crate::exchange::TriangleMesh;
 use crate::rng;
@@ -85,6 +86,16 @@ impl LinkBody {
     /// the link), link frame; within `max`.
     pub fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
         self.bvh.cast(o, d, max)
+    }
+
+    /// [`LinkBody::cast`] for four rays at once (each its own `max`).
+    pub fn cast4(
+        &self,
+        o: &[DVec3; 4],
+        d: &[DVec3; 4],
+        max: [f64; 4],
+    ) -> [Option<(f64, DVec3)>; 4] {
+        self.bvh.cast4(o, d, max)
     }
 
     /// Whether `p` is inside the link's bounds (the scanners' test for a head inside a body).
@@ -205,42 +216,85 @@ impl Bvh {
         }
     }
 
-    /// The nearest hit of the ray within `max`: distance and the normal facing the ray.
+    /// The nearest hit of the ray within `max`: distance and the normal facing the ray. The
+    /// ray in all four lanes of [`Bvh::cast4`], so one ray and four give the same answer.
     fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
-        let inv = d.recip();
-        let slab = |n: &Node, best: f64| {
-            let t1 = (n.lo - o) * inv;
-            let t2 = (n.hi - o) * inv;
-            let near = t1.min(t2).max_element().max(0.0);
-            let far = t1.max(t2).min_element().min(best);
+        self.cast4(&[o; 4], &[d; 4], [max; 4])[0]
+    }
+
+    /// The nearest hits of four rays, each within its `max`, walked down the hierarchy
+    /// together: a node is opened when any ray meets its box, nearer child first (for the
+    /// nearest ray). The rays of a laser line or of neighbouring pixels meet the same boxes,
+    /// so one walk serves four rays. Each lane's answer is the nearest triangle it meets,
+    /// whatever the others do (a tie between two triangles at one distance, on a shared edge,
+    /// goes to the one walked first).
+    fn cast4(&self, o: &[DVec3; 4], d: &[DVec3; 4], max: [f64; 4]) -> [Option<(f64, DVec3)>; 4] {
+        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+        let (ox, oy, oz) = (lane(&|k| o[k].x), lane(&|k| o[k].y), lane(&|k| o[k].z));
+        let (dx, dy, dz) = (lane(&|k| d[k].x), lane(&|k| d[k].y), lane(&|k| d[k].z));
+        let one = f64x4::ONE;
+        let (ix, iy, iz) = (one / dx, one / dy, one / dz);
+        let zero = f64x4::ZERO;
+        let inf = f64x4::splat(f64::INFINITY);
+        let mut best = f64x4::new(max);
+        let mut hit = f64x4::splat(-1.0);
+        // The distance at which each ray enters `n`'s box, or infinity where it misses.
+        let slab = |n: &Node, best: f64x4| {
+            let s = f64x4::splat;
+            let (ax, bx) = ((s(n.lo.x) - ox) * ix, (s(n.hi.x) - ox) * ix);
+            let (ay, by) = ((s(n.lo.y) - oy) * iy, (s(n.hi.y) - oy) * iy);
+            let (az, bz) = ((s(n.lo.z) - oz) * iz, (s(n.hi.z) - oz) * iz);
+            let near = ax.min(bx).max(ay.min(by)).max(az.min(bz)).max(zero);
+            let far = ax.max(bx).min(ay.max(by)).min(az.max(bz)).min(best);
             // NaN (a ray in a slab's plane along an axis it has no component on) fails too.
-            if near <= far { near } else { f64::INFINITY }
+            near.simd_le(far).select(near, inf)
         };
-        let mut best = max;
-        let mut hit: Option<u32> = None;
-        if slab(&self.nodes[0], best) == f64::INFINITY {
-            return None;
-        }
+        let nearest = |t: f64x4| t.to_array().into_iter().fold(f64::INFINITY, f64::min);
         let mut stack = [0u32; 64];
-        let mut top = 1;
+        let mut top = 0;
+        if nearest(slab(&self.nodes[0], best)) < f64::INFINITY {
+            top = 1;
+        }
         while top > 0 {
             top -= 1;
             let n = &self.nodes[stack[top] as usize];
             if n.count > 0 {
-                let first = n.first as usize;
-                for (k, t) in self.triangles[first..first + n.count as usize]
-                    .iter()
-                    .enumerate()
-                {
-                    if let Some(dist) = intersect(t, o, d, best) {
-                        best = dist;
-                        hit = Some((first + k) as u32);
+                let start = n.first as usize;
+                for k in start..start + n.count as usize {
+                    let t = &self.triangles[k];
+                    let s = f64x4::splat;
+                    let (e1x, e1y, e1z) = (s(t.e1.x), s(t.e1.y), s(t.e1.z));
+                    let (e2x, e2y, e2z) = (s(t.e2.x), s(t.e2.y), s(t.e2.z));
+                    // Möller–Trumbore: p = d × e2, det = e1 · p, s = o − a, q = s × e1.
+                    let px = dy * e2z - e2y * dz;
+                    let py = dz * e2x - e2z * dx;
+                    let pz = dx * e2y - e2x * dy;
+                    let det = e1x * px + e1y * py + e1z * pz;
+                    let inv = one / det;
+                    let (sx, sy, sz) = (ox - s(t.a.x), oy - s(t.a.y), oz - s(t.a.z));
+                    let u = (sx * px + sy * py + sz * pz) * inv;
+                    let qx = sy * e1z - e1y * sz;
+                    let qy = sz * e1x - e1z * sx;
+                    let qz = sx * e1y - e1x * sy;
+                    let v = (dx * qx + dy * qy + dz * qz) * inv;
+                    let dist = (e2x * qx + e2y * qy + e2z * qz) * inv;
+                    let ok = det.simd_ne(zero)
+                        & u.simd_ge(zero)
+                        & u.simd_le(one)
+                        & v.simd_ge(zero)
+                        & (u + v).simd_le(one)
+                        & dist.simd_gt(zero)
+                        & dist.simd_lt(best);
+                    if ok.any() {
+                        best = ok.select(dist, best);
+                        hit = ok.select(f64x4::splat(k as f64), hit);
                     }
                 }
                 continue;
             }
             let (l, r) = (n.first as usize, n.first as usize + 1);
-            let (tl, tr) = (slab(&self.nodes[l], best), slab(&self.nodes[r], best));
+            let tl = nearest(slab(&self.nodes[l], best));
+            let tr = nearest(slab(&self.nodes[r], best));
             // Push the farther first, so the nearer is walked first.
             let (near, far, tn, tf) = if tl <= tr {
                 (l, r, tl, tr)
@@ -256,35 +310,15 @@ impl Bvh {
                 top += 1;
             }
         }
-        hit.map(|k| {
-            let t = &self.triangles[k as usize];
-            let n = t.e1.cross(t.e2).normalize();
-            (best, if n.dot(d) > 0.0 { -n } else { n })
+        let (best, hit) = (best.to_array(), hit.to_array());
+        std::array::from_fn(|k| {
+            (hit[k] >= 0.0).then(|| {
+                let t = &self.triangles[hit[k] as usize];
+                let n = t.e1.cross(t.e2).normalize();
+                (best[k], if n.dot(d[k]) > 0.0 { -n } else { n })
+            })
         })
     }
-}
-
-/// Möller–Trumbore: the distance along the ray to the triangle, if within (0, `best`).
-#[inline(always)]
-fn intersect(t: &Tri, o: DVec3, d: DVec3, best: f64) -> Option<f64> {
-    let p = d.cross(t.e2);
-    let det = t.e1.dot(p);
-    if det == 0.0 {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = o - t.a;
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(t.e1);
-    let v = d.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let dist = t.e2.dot(q) * inv;
-    (dist > 0.0 && dist < best).then_some(dist)
 }
 
 /// Terms of the random form error: r += Σ a·cos(kx·x + m·φ + phase).
@@ -316,11 +350,20 @@ impl FormField {
         FormField { terms }
     }
 
-    fn at(&self, x: f64, phi: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(a, kx, m, phase)| a * (kx * x + m * phi + phase).cos())
-            .sum()
+    /// The field round the ring at `x`, at azimuths 2π·j/n for j < n, into `out`: each mode
+    /// turned from one azimuth to the next by a rotation (a cosine a mode and ring, not a
+    /// vertex; the ring's 216 steps drift by under 1e-13 of the amplitude).
+    fn ring(&self, x: f64, n: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(n, 0.0);
+        for &(a, kx, m, phase) in &self.terms {
+            let (mut s, mut c) = (kx * x + phase).sin_cos();
+            let (ds, dc) = (m * TAU / n as f64).sin_cos();
+            for v in out.iter_mut() {
+                *v += a * c;
+                (c, s) = (c * dc - s * ds, s * dc + c * ds);
+            }
+        }
     }
 }
 
@@ -344,7 +387,8 @@ impl Profile<'_> {
         (b * az.cos(), b * az.sin())
     }
 
-    fn radius(&self, x: f64, phi: f64) -> f64 {
+    /// The radius at (`x`, `phi`), with the form error there already evaluated (`form`).
+    fn radius(&self, x: f64, phi: f64, form: f64) -> f64 {
         let (g, a) = (self.g, self.a);
         let (l, r0) = (g.length_mm, g.radius_mm);
         let u = (x / l).clamp(0.0, 1.0);
@@ -359,7 +403,7 @@ impl Profile<'_> {
             };
             r += a.waviness_mm * (TAU * along / a.waviness_pitch_mm).sin();
         }
-        r += self.field.at(x, phi);
+        r += form;
         // The palmar channel, round-bottomed, between its entry and exit.
         if a.groove_width_mm > 0.0 && x >= a.groove_inset_mm && x <= l - a.groove_inset_mm {
             let s = r0 * wrap(phi);
@@ -421,12 +465,14 @@ pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> Tri
     let x1 = if k > 0.0 && far_pin { l + reach } else { l };
     let n_x = (((x1 - x0) / edge).ceil() as usize).max(1);
     let mut vertices = Vec::with_capacity((n_x + 1) * n_phi + 2);
+    let mut form = Vec::with_capacity(n_phi);
     for i in 0..=n_x {
         let x = x0 + (x1 - x0) * i as f64 / n_x as f64;
         let (cy, cz) = profile.centre(x);
-        for j in 0..n_phi {
+        profile.field.ring(x, n_phi, &mut form);
+        for (j, f) in form.iter().enumerate() {
             let phi = TAU * j as f64 / n_phi as f64;
-            let r = profile.radius(x, phi);
+            let r = profile.radius(x, phi, *f);
             vertices.push([x, cy + r * phi.cos(), cz + r * phi.sin()]);
         }
     }

@@ -405,11 +405,12 @@ impl Scene {
         for (b, shape) in &self.shapes {
             let (hit, t, n) = match shape {
                 Shape::Cylinder(c) => c.cast4(&rays, limit),
-                Shape::Mesh { .. } => {
-                    // A mesh is cast lane by lane: the BVH walk branches per ray.
-                    let lim = limit.to_array();
-                    let one: [Option<(f64, DVec3)>; 4] =
-                        std::array::from_fn(|k| shape.cast(origins[k], dirs[k], lim[k]));
+                Shape::Mesh { body, frame, .. } => {
+                    let o = origins.map(|p| frame.to_link(p));
+                    let d = dirs.map(|v| frame.dir_to_link(v));
+                    let one = body
+                        .cast4(&o, &d, limit.to_array())
+                        .map(|h| h.map(|(t, n)| (t, frame.dir_to_base(n))));
                     let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
                     let all = f64::from_bits(u64::MAX);
                     (

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::error::RunError;
 use crate::instrument::{
-    InclinometerRun, InstrumentFrame, acquire_laser_clouds, acquire_white_light_clouds,
+    InclinometerRun, InstrumentFrame, Links, acquire_laser_clouds, acquire_white_light_clouds,
     read_inclinometer,
 };
 use crate::physics::TruthSweep;
@@ -36,12 +36,14 @@ pub struct Acquisitions {
 }
 
 /// Acquires with every source under `seed`.
+/// The links are made once: both scanners see the same finger.
 pub fn acquire(s: &Scenario, seed: u64) -> Result<Acquisitions, RunError> {
+    let links = Links::from_scenario(s, seed);
     let (laser, (white, inclinometer)) = rayon::join(
-        || acquire_laser_clouds(s, seed),
+        || acquire_laser_clouds(s, seed, &links),
         || {
             rayon::join(
-                || acquire_white_light_clouds(s, seed),
+                || acquire_white_light_clouds(s, seed, &links),
                 || {
                     Phalanx::ALL
                         .par_iter()

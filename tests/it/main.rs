@@ -13,6 +13,7 @@ mod hostile_input_is_refused_cleanly;
 mod instruments_see_the_finger_as_the_paper_describes;
 mod invalid_scenarios_are_rejected_with_key_and_line;
 mod laser_phalanx_axes_are_recovered;
+mod link_meshes_are_read_checked_and_written;
 mod montecarlo_studies_are_reproducible;
 mod montecarlo_sweeps_and_adaptive_stopping;
 mod paper_finger_follows_table1;
