@@ -505,6 +505,8 @@ impl Scene {
 mod tests {
     use super::*;
 
+    use std::f64::consts::{PI, TAU};
+
     use rand::Rng;
     use rapier3d_f64::parry::query::{Ray, RayCast};
     use rapier3d_f64::parry::shape::Cylinder;
@@ -570,6 +572,99 @@ mod tests {
             hits > 10_000 && caps > 50 && tables > 500,
             "{hits} hits, {caps} on caps, {tables} on the table"
         );
+    }
+
+    #[test]
+    fn a_tessellated_nominal_finger_casts_as_the_closed_form_within_the_chord_error() {
+        // paper.toml's finger at three poses, every link the nominal cylinder tessellated at
+        // 0.25 mm, against the closed-form scene: a hit at a distance that
+        // differs by at most the chord's sagitta r·(1 − cos(π/n)) over the cosine of the
+        // incidence on the facet, which is the incidence on the circle plus at most π/n (n
+        // sides round a link); lanes of four and single rays agree.
+        use crate::physics::{RunConditions, simulate_sweep};
+        use crate::scenario::AsBuilt;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ideal.toml");
+        let mut s = crate::scenario::load_file(&path).unwrap();
+        for p in Phalanx::ALL {
+            s.phalanges[p].as_built = AsBuilt {
+                tessellation_mm: 0.25,
+                ..Default::default()
+            };
+        }
+        let mech = Mechanism::from_scenario(&s);
+        let links = Links::from_scenario(&s, 1);
+        let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+        let mut r = crate::rng::stream(5, "test/tessellation", 0);
+        let (mut hits, mut worst, mut switched) = (0, 0.0f64, 0);
+        for pose in [0, 5, 10] {
+            let closed = Scene::new(&mech, &sweep.poses[pose], Some(40.0));
+            let meshed = Scene::with_links(&mech, &links, &sweep.poses[pose], Some(40.0));
+            for _ in 0..3000 {
+                let j = r.random_range(0..3);
+                let a = closed.axes[j];
+                let target = a.start
+                    + (a.end - a.start) * r.random_range(0.05..0.95)
+                    + DVec3::new(0.0, 0.0, r.random_range(-4.0..4.0));
+                let origins: [DVec3; 4] = std::array::from_fn(|_| {
+                    target
+                        + DVec3::new(
+                            r.random_range(-1.0..1.0),
+                            r.random_range(-1.0..1.0),
+                            r.random_range(-1.0..1.0),
+                        )
+                        .normalize()
+                            * 60.0
+                });
+                let dirs = origins.map(|o| (target - o).normalize());
+                let four = meshed.cast4(origins, dirs, 200.0);
+                for k in 0..4 {
+                    let one = meshed.cast(origins[k], dirs[k], 200.0);
+                    assert_eq!(four[k], one, "pose {pose}, lane {k}");
+                    // A scanner never stands inside the finger.
+                    if closed.contains(origins[k]) {
+                        continue;
+                    }
+                    let (Some(c), Some(m)) = (closed.cast(origins[k], dirs[k], 200.0), one) else {
+                        continue;
+                    };
+                    let cos = -c.normal.dot(dirs[k]);
+                    let (Body::Proximal | Body::Medial | Body::Distal) = c.body else {
+                        continue;
+                    };
+                    // Side hits away from the ends and from grazing.
+                    let ax = closed.axes[c.body.index()];
+                    let along = (c.point - ax.start).dot(ax.direction());
+                    if cos < 0.3
+                        || along < 1.0
+                        || along > ax.length() - 1.0
+                        || c.normal.dot(ax.direction()).abs() > 1e-9
+                    {
+                        continue;
+                    }
+                    // Where two links nearly touch (the closed finger), the mesh of the other
+                    // may come first within the bound.
+                    switched += usize::from(m.body != c.body);
+                    let n = (((TAU * ax.radius / 0.25) / 4.0).ceil() * 4.0) as f64;
+                    let sagitta = ax.radius * (1.0 - (PI / n).cos());
+                    let d = m.distance - c.distance;
+                    let facet = (cos.acos() + PI / n).cos();
+                    assert!(
+                        d >= -1e-9 && d <= sagitta / facet + 1e-9,
+                        "pose {pose}: mesh {} against closed form {} (sagitta {sagitta}, cos {cos})",
+                        m.distance,
+                        c.distance
+                    );
+                    worst = worst.max(d);
+                    hits += 1;
+                }
+            }
+        }
+        assert!(hits > 10_000, "{hits} side hits compared");
+        assert!(
+            switched * 1000 < hits,
+            "{switched} of {hits} hits on another link"
+        );
+        assert!(worst > 0.0, "the tessellation is not the closed form");
     }
 
     #[test]
