@@ -4,7 +4,9 @@ use std::path::PathBuf;
 /// the text, the line and column (1-based) and the dotted key path.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    #[error("{file}: cannot read: {source}")]
+    /// The file could not be read; why is the error's source (shown after it by a chain
+    /// printer such as `anyhow`'s `{:#}`, not repeated in this message).
+    #[error("{file}: cannot read")]
     Io {
         file: PathBuf,
         #[source]

@@ -659,3 +659,163 @@ fn a_failed_write_leaves_no_temporary_file() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// Runs digitus in `cwd` and returns its output and its peak resident memory in MB, from the
+/// kernel's account of the child (`wait4`'s `ru_maxrss`, kB on Linux).
+fn digitus_peak(cwd: &Path, args: &[&str]) -> (Output, f64) {
+    let child = Command::new(bin())
+        .args(args)
+        .current_dir(cwd)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    // Read the pipes on threads while the child runs, then reap it with its usage.
+    let mut child = child;
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let o = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        std::io::Read::read_to_end(&mut out, &mut v).unwrap();
+        v
+    });
+    let e = std::thread::spawn(move || {
+        let mut v = Vec::new();
+        std::io::Read::read_to_end(&mut err, &mut v).unwrap();
+        v
+    });
+    let mut status = 0;
+    // SAFETY: rusage is plain data, filled by the kernel; the pid is our own child's.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(r, pid, "wait4: {}", std::io::Error::last_os_error());
+    use std::os::unix::process::ExitStatusExt;
+    let output = Output {
+        status: std::process::ExitStatus::from_raw(status),
+        stdout: o.join().unwrap(),
+        stderr: e.join().unwrap(),
+    };
+    (output, usage.ru_maxrss as f64 / 1024.0)
+}
+
+/// Inputs that once blew memory up (issue 18: /dev/zero as a layer, a 50 MB TOML array, a PLY
+/// header declaring a billion points, files far past their limits, a reconstructor printing
+/// without end) are refused within a bounded peak: the process's resident memory stays within
+/// 50 MB of what validating a good scenario takes (about 100 MB, most of it the binary's own
+/// pages), against gigabytes before.
+#[test]
+fn oversized_input_is_refused_within_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A 50 MB TOML array in a scenario (its limit is 4 MiB).
+    let mut big = String::from("name = \"big\"\nx = [");
+    big.push_str(&"1.0, ".repeat(10_000_000));
+    big.push_str("1.0]\n");
+    std::fs::write(d.join("big.toml"), &big).unwrap();
+    // Sparse files far past their limits: no byte of them is read.
+    for (name, len) in [("huge.ply", 8u64 << 30), ("huge.json", 2 << 30)] {
+        std::fs::File::create(d.join(name))
+            .unwrap()
+            .set_len(len)
+            .unwrap();
+    }
+    // A small PLY whose header declares a billion vertices.
+    std::fs::write(
+        d.join("liar.ply"),
+        "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty double x\nproperty double y\nproperty double z\nproperty int label\nend_header\n",
+    )
+    .unwrap();
+    let ext = quick_with(d, "zero.toml", "");
+    let text = std::fs::read_to_string(&ext).unwrap().replace(
+        &format!("\"{}\"", root().join("scenarios/ci/ideal.toml").display()),
+        "\"/dev/zero.toml\"",
+    );
+    std::fs::write(d.join("zero.toml"), text).unwrap();
+    let ds = quick_dataset(d);
+    let s = quick_with(d, "s.toml", "[sweep]\nstep_deg = 90.0");
+    let cases: Vec<(Vec<String>, i32, &str)> = vec![
+        (
+            vec!["validate".into(), "big.toml".into()],
+            2,
+            "big.toml: cannot read: expected a scenario of at most 4 MiB, found 50000023 bytes\n",
+        ),
+        (
+            vec!["validate".into(), "zero.toml".into()],
+            2,
+            "/dev/zero.toml",
+        ),
+        (
+            vec![
+                "reconstruct".into(),
+                "--finger".into(),
+                root().join("scenarios/ci/ideal.toml").display().to_string(),
+                "--instrument".into(),
+                "laser".into(),
+                "huge.ply".into(),
+            ],
+            // Each file is a pose of `reconstruct`: an unreadable one fails its pose.
+            1,
+            "huge.ply: cannot read: expected a PLY cloud of at most 1024 MiB",
+        ),
+        (
+            vec![
+                "reconstruct".into(),
+                "--finger".into(),
+                root().join("scenarios/ci/ideal.toml").display().to_string(),
+                "--instrument".into(),
+                "laser".into(),
+                "liar.ply".into(),
+            ],
+            1,
+            "declares 1000000000 `vertex` elements",
+        ),
+        (
+            vec![
+                "score".into(),
+                ds.display().to_string(),
+                "--estimates".into(),
+                "huge.json".into(),
+                "--out".into(),
+                "score".into(),
+            ],
+            2,
+            "huge.json",
+        ),
+        (
+            vec![
+                "run".into(),
+                s.display().to_string(),
+                "--no-rrd".into(),
+                "--out".into(),
+                "out".into(),
+                "--reconstructor".into(),
+                "sh -c 'head -c 200000000 /dev/zero'".into(),
+            ],
+            1,
+            "failed",
+        ),
+    ];
+    let good = root().join("scenarios/ci/ideal.toml");
+    let (o, baseline) = digitus_peak(d, &["validate", good.to_str().unwrap()]);
+    assert!(o.status.success());
+    for (args, code, needle) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (o, peak) = digitus_peak(d, &args);
+        // `reconstruct` prints a failed pose's reason in its table, the others on stderr.
+        let e = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        assert!(e.contains(needle), "{args:?}: expected `{needle}` in: {e}");
+        // Regression: the reason of an unreadable scenario was printed twice.
+        assert!(e.matches("expected a").count() <= 1, "{e}");
+        assert!(
+            peak < baseline + 50.0,
+            "{args:?}: peak {peak:.0} MB, validating a good scenario {baseline:.0} MB"
+        );
+        eprintln!(
+            "{:?}: refused at a peak of {peak:.0} MB (a good scenario's validation: {baseline:.0} MB)",
+            args[0]
+        );
+    }
+}
