@@ -12,7 +12,7 @@ use digitus::instrument::Links;
 use super::{Failure, write_atomic};
 
 pub(crate) fn run(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), Failure> {
-    let _lock = super::output::lock_folder(out).map_err(|e| Failure::Input(e))?;
+    let _lock = super::output::lock_folder(out).map_err(Failure::Input)?;
     let s = digitus::scenario::load_file(path)?;
     let seed = seed.unwrap_or(s.seed);
     let meshes = Links::meshes(&s, seed);

@@ -87,10 +87,7 @@ pub fn read_mesh(bytes: &[u8], file: &str) -> Result<TriangleMesh, ExchangeError
     let mesh = match format {
         MeshFormat::Stl => read_stl(bytes),
         MeshFormat::Obj => read_obj(bytes),
-        MeshFormat::Ply => read_ply_faces(bytes).map(|(vertices, triangles)| TriangleMesh {
-            vertices,
-            triangles,
-        }),
+        MeshFormat::Ply => read_ply_faces(bytes),
     }
     .map_err(&err)?;
     check_mesh(&mesh).map_err(&err)?;

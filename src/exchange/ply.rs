@@ -700,7 +700,7 @@ fn read_vertices(element: &Element, body: &mut Body, cloud: &mut PlyCloud) -> Re
 /// element with a `vertex_indices` (or `vertex_index`) list; polygons of more than three
 /// corners are split into a fan. Other elements and properties are skipped. Errors are the
 /// message alone; [`super::read_mesh`] adds the file.
-pub(super) fn read_ply_faces(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+pub(super) fn read_ply_faces(bytes: &[u8]) -> Result<super::TriangleMesh, String> {
     let (header, body) = parse_header(bytes)?;
     let mut body = Body {
         bytes: &bytes[body..],
@@ -743,7 +743,10 @@ pub(super) fn read_ply_faces(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3
         return Err("no `face` element: a point cloud, not a mesh".into());
     };
     body.end(&header.elements)?;
-    Ok((cloud.points, triangles))
+    Ok(super::TriangleMesh {
+        vertices: cloud.points,
+        triangles,
+    })
 }
 
 fn read_faces(element: &Element, body: &mut Body) -> Result<Vec<[u32; 3]>, String> {

@@ -598,7 +598,7 @@ mod tests {
             let v = m.volume();
             if k == 0 {
                 // The nominal tessellation is a prism on a regular polygon of n sides.
-                let n = (((TAU * 8.0 / 0.5) / 4.0).ceil() * 4.0) as f64;
+                let n = ((TAU * 8.0 / 0.5) / 4.0).ceil() * 4.0;
                 let prism = 0.5 * n * 64.0 * (TAU / n).sin() * 30.0;
                 assert!((v - prism).abs() < 1e-9 * prism, "volume {v} vs {prism}");
             } else {
@@ -670,7 +670,7 @@ mod tests {
         });
         let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
         let body = LinkBody::new(&m);
-        let n_phi = (((TAU * 8.0 / 0.25) / 4.0).ceil() * 4.0) as f64;
+        let n_phi = ((TAU * 8.0 / 0.25) / 4.0).ceil() * 4.0;
         // A chord of the polygon sits at most r·(1 − cos(π/n)) inside the circle.
         let sagitta = 8.0 * (1.0 - (PI / n_phi).cos());
         let mut r = rng::stream(2, "test/link/rays", 0);

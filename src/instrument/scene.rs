@@ -644,7 +644,7 @@ mod tests {
                     // Where two links nearly touch (the closed finger), the mesh of the other
                     // may come first within the bound.
                     switched += usize::from(m.body != c.body);
-                    let n = (((TAU * ax.radius / 0.25) / 4.0).ceil() * 4.0) as f64;
+                    let n = ((TAU * ax.radius / 0.25) / 4.0).ceil() * 4.0;
                     let sagitta = ax.radius * (1.0 - (PI / n).cos());
                     let d = m.distance - c.distance;
                     let facet = (cos.acos() + PI / n).cos();
