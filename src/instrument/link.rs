@@ -77,6 +77,20 @@ impl Links {
     }
 }
 
+impl Links {
+    /// [`Links::meshes`] for a person to look at: the procedural links tessellated no finer
+    /// than 1 mm (a sixteenth of the triangles at the default 0.25 mm; the features keep their
+    /// shape, the layer waviness blurs), a user's mesh as read.
+    pub fn display_meshes(s: &Scenario, seed: u64) -> PerPhalanx<TriangleMesh> {
+        let mut coarse = s.clone();
+        for p in Phalanx::ALL {
+            let a = &mut coarse.phalanges[p].as_built;
+            a.tessellation_mm = a.edge_mm().max(1.0);
+        }
+        Links::meshes(&coarse, seed)
+    }
+}
+
 impl LinkBody {
     pub fn new(m: &TriangleMesh) -> LinkBody {
         LinkBody { bvh: Bvh::new(m) }

@@ -4,8 +4,8 @@
 //! Entity layout (README, "Recording"):
 //! - `world`: view coordinates (y up: gravity is −y) and the annotation context that names and
 //!   colours the classes: 0 proximal, 1 medial, 2 distal, then the white light's other paints.
-//! - `world/truth/<source>/<phalanx>`: the true phalanx of the source's own run as a cylinder
-//!   (nominal radius and length, base frame, mm); `world/truth/<source>/fingertip`: the true
+//! - `world/truth/<source>/<phalanx>`: the true phalanx of the source's own run as the link the
+//!   scanners saw (its mesh in the link frame, placed at each pose; mm); `world/truth/<source>/fingertip`: the true
 //!   fingertip's path so far (line strip).
 //! - `world/scan/<source>`: the instrument's placement (instrument → base, static); the cloud
 //!   as delivered, in the instrument's frame, classed by phalanx: the laser's three clouds as
@@ -29,7 +29,7 @@ use glam::{DQuat, DVec3};
 use super::error::ReportError;
 use super::rr::{self, RecordingStream};
 use super::scene::{RunScene, ScannerScene};
-use crate::physics::TruthSweep;
+use crate::physics::{LinkPose, TruthSweep};
 use crate::reconstruct::{FittedAxis, PoseCloud};
 use crate::score::RunReport;
 use crate::study::{StudySummary, TrialRecord};
@@ -254,6 +254,7 @@ fn log_scanner(
 ) -> Result<(), ReportError> {
     rec.log_static(format!("world/scan/{name}"), &placement(s))
         .map_err(err)?;
+    log_link_meshes(rec, name, scene)?;
     rec.log_static(format!("world/fit/{name}"), &placement(s))
         .map_err(err)?;
     let mut tip_truth = Vec::new();
@@ -289,7 +290,11 @@ fn log_scanner(
         }
         if k < s.truth.poses.len() {
             let seg = Phalanx::ALL.map(|p| truth_segments(&s.truth, k, p.index(), scene));
-            log_truth_cylinders(rec, name, &seg)?;
+            log_truth_links(
+                rec,
+                name,
+                PerPhalanx::from_fn(|p| &s.truth.poses[k].links[p.index()]),
+            )?;
             tip_truth.push(seg[2].1);
             rec.log(format!("world/truth/{name}/fingertip"), &strip(&tip_truth))
                 .map_err(err)?;
@@ -322,16 +327,36 @@ fn log_scanner(
     Ok(())
 }
 
-fn log_truth_cylinders(
+/// The links as the scanners saw them, once per source: each mesh in its link frame (mm),
+/// coloured by its phalanx's class, at `world/truth/<source>/<phalanx>`; the pose then moves
+/// it ([`log_truth_links`]).
+fn log_link_meshes(rec: &RecordingStream, name: &str, scene: &RunScene) -> Result<(), ReportError> {
+    for (p, m) in scene.links.iter() {
+        let positions: Vec<[f32; 3]> = m.vertices.iter().map(|v| v.map(|x| x as f32)).collect();
+        let mesh = rr::Mesh3D::new(positions)
+            .with_triangle_indices(m.triangles.iter().map(|t| rr::datatypes::UVec3D::from(*t)))
+            .with_class_ids([p.index() as u16]);
+        rec.log_static(format!("world/truth/{name}/{p}"), &mesh)
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Each link of a pose placed: its frame's origin on the proximal pin (mm), turned about +z
+/// by the link's angle, so the mesh logged in the link frame sits where the truth has it.
+fn log_truth_links(
     rec: &RecordingStream,
     name: &str,
-    seg: &[([f64; 3], [f64; 3], f64); 3],
+    links: PerPhalanx<&LinkPose>,
 ) -> Result<(), ReportError> {
-    for (j, c) in cylinders(seg, rr::components::FillMode::MajorWireframe)
-        .iter()
-        .enumerate()
-    {
-        rec.log(format!("world/truth/{name}/{}", Phalanx::ALL[j]), c)
+    for (p, l) in links.iter() {
+        let o = l.hinge * 1000.0;
+        let half = 0.5 * l.axis.y.atan2(l.axis.x);
+        let t = rr::Transform3D::from_translation_rotation(
+            [o.x as f32, o.y as f32, o.z as f32],
+            rr::Quaternion::from_xyzw([0.0, 0.0, half.sin() as f32, half.cos() as f32]),
+        );
+        rec.log(format!("world/truth/{name}/{p}"), &t)
             .map_err(err)?;
     }
     Ok(())
@@ -343,6 +368,7 @@ fn log_inclinometer_truth(
     scene: &RunScene,
     motor_deg: &[f64],
 ) -> Result<(), ReportError> {
+    log_link_meshes(rec, Source::Inclinometer.name(), scene)?;
     let mut tip = Vec::new();
     for (k, &m) in motor_deg.iter().enumerate() {
         if scene.inclinometer.values().any(|t| k >= t.poses.len()) {
@@ -350,7 +376,11 @@ fn log_inclinometer_truth(
         }
         set_pose(rec, k, m);
         let seg = Phalanx::ALL.map(|p| truth_segments(&scene.inclinometer[p], k, p.index(), scene));
-        log_truth_cylinders(rec, Source::Inclinometer.name(), &seg)?;
+        log_truth_links(
+            rec,
+            Source::Inclinometer.name(),
+            PerPhalanx::from_fn(|p| &scene.inclinometer[p].poses[k].links[p.index()]),
+        )?;
         tip.push(seg[2].1);
         rec.log("world/truth/inclinometer/fingertip", &strip(&tip))
             .map_err(err)?;

@@ -35,4 +35,7 @@ pub struct RunScene {
     pub finger: NominalFinger,
     /// The white-light paints: proximal, medial, distal, then the others (base, table).
     pub paints: Vec<[u8; 3]>,
+    /// Each link as the scanners saw it, for display: its mesh in the link frame (mm), as
+    /// built or the nominal cylinder, tessellated no finer than 1 mm (the user's mesh as is).
+    pub links: PerPhalanx<crate::exchange::TriangleMesh>,
 }

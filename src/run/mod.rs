@@ -31,6 +31,7 @@ pub use nominal::{NominalTruth, nominal_truth, truth_deg};
 use rayon::prelude::*;
 
 use crate::exchange::{Geometry, to_sorted_json};
+use crate::instrument::Links;
 use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, View, estimate_angles};
 use crate::report::{RunScene, ScannerScene};
 use crate::scenario::Scenario;
@@ -113,6 +114,7 @@ impl<'a> Run<'a> {
             inclinometer: inclinometer.map(|r| r.sweep),
             finger: NominalFinger::from_scenario(s),
             paints: s.instruments.white_light.colours.to_vec(),
+            links: Links::display_meshes(s, self.seed),
         };
         Ok((report, scene))
     }

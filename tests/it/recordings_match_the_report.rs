@@ -25,6 +25,8 @@ struct Decoded {
     /// Points of `world/scan/laser/<phalanx>` per `motor_deg`, summed over the phalanges.
     laser_points: BTreeMap<i64, usize>,
     blueprint_messages: usize,
+    /// Triangles of the meshes logged at each entity (the links as the scanners saw them).
+    mesh_triangles: BTreeMap<String, usize>,
     /// Whether the file ends with its footer (the manifest of every chunk).
     has_footer: bool,
 }
@@ -38,8 +40,10 @@ fn decode(path: &Path, timeline: &'static str) -> Decoded {
         texts: BTreeMap::new(),
         laser_points: BTreeMap::new(),
         blueprint_messages: 0,
+        mesh_triangles: BTreeMap::new(),
         has_footer: false,
     };
+    let triangles = rr::Mesh3D::descriptor_triangle_indices().component;
     let scalars = rr::Scalars::descriptor_scalars().component;
     let text = rr::TextDocument::descriptor_text().component;
     let positions = rr::Points3D::descriptor_positions().component;
@@ -78,6 +82,9 @@ fn decode(path: &Path, timeline: &'static str) -> Decoded {
                     *d.laser_points.entry(*t).or_default() += batch.len();
                 }
             }
+        }
+        for batch in chunk.iter_component::<rr::components::TriangleIndices>(triangles) {
+            *d.mesh_triangles.entry(entity.clone()).or_default() += batch.len();
         }
         for batch in chunk.iter_component::<rr::components::Text>(text) {
             if let Some(t) = batch.first() {
@@ -167,6 +174,16 @@ fn run_recording_holds_the_layout_and_report_values() {
             assert!(
                 d.entities.contains(&format!("world/truth/{s}/{p}")),
                 "truth {s} {p}"
+            );
+            // The link as the scanners saw it: its mesh (here the nominal cylinder, tessellated
+            // at 1 mm: hundreds of triangles), once.
+            let n = d
+                .mesh_triangles
+                .get(&format!("world/truth/{s}/{p}"))
+                .copied();
+            assert!(
+                n.is_some_and(|n| n > 300),
+                "truth {s} {p}: mesh of {n:?} triangles"
             );
         }
     }
