@@ -144,18 +144,19 @@ struct Tri {
 /// The triangles of a mesh under a binary hierarchy of boxes, split at the median of the
 /// longest axis down to [`LEAF`] triangles.
 ///
-/// Its own rather than parry's `TriMesh`: on paper.toml's as-built finger (250 000 triangles)
-/// parry's general BVH walk (a generic box cast at every node) took half of a run's time, and
-/// gave the scans 1.3 M rays/s per core; this one, with the ray's inverse direction computed
-/// once and the nearer child first, gives the figure in docs/performance.md. It is checked
-/// against parry's cast on random rays in the tests below.
+/// Its own rather than parry's `TriMesh`: on paper.toml's as-built finger (233 000 triangles)
+/// parry's general BVH walk (a generic box cast at every node) was half of a run, which took
+/// 2.36 s against 2.02 s with this one walking one ray at a time; walking four rays together
+/// in `f64x4` and eight triangles a leaf gain another 1.2× each (docs/performance.md). It is
+/// checked against parry's cast on random rays in the tests below.
 struct Bvh {
     nodes: Vec<Node>,
     triangles: Vec<Tri>,
 }
 
-/// Triangles per leaf.
-const LEAF: usize = 4;
+/// Triangles per leaf: measured on paper.toml's scans, 8 beats 2, 4, 16 and 32 (laser 1.44, 1.60,
+/// 1.70, 1.67 M rays/s against 1.72 at 8).
+const LEAF: usize = 8;
 
 impl Bvh {
     fn new(m: &TriangleMesh) -> Bvh {
@@ -253,14 +254,25 @@ impl Bvh {
         let mut best = f64x4::new(max);
         let mut hit = f64x4::splat(-1.0);
         // The distance at which each ray enters `n`'s box, or infinity where it misses.
+        // (lo − o)·(1/d), not lo/d − o/d: a ray with no component along an axis (every laser
+        // ray has none along its link) gets ±∞ there, where the fused form gives ∞ − ∞.
         let slab = |n: &Node, best: f64x4| {
             let s = f64x4::splat;
             let (ax, bx) = ((s(n.lo.x) - ox) * ix, (s(n.hi.x) - ox) * ix);
             let (ay, by) = ((s(n.lo.y) - oy) * iy, (s(n.hi.y) - oy) * iy);
             let (az, bz) = ((s(n.lo.z) - oz) * iz, (s(n.hi.z) - oz) * iz);
-            let near = ax.min(bx).max(ay.min(by)).max(az.min(bz)).max(zero);
-            let far = ax.max(bx).min(ay.max(by)).min(az.max(bz)).min(best);
-            // NaN (a ray in a slab's plane along an axis it has no component on) fails too.
+            let near = ax
+                .fast_min(bx)
+                .fast_max(ay.fast_min(by))
+                .fast_max(az.fast_min(bz))
+                .fast_max(zero);
+            let far = ax
+                .fast_max(bx)
+                .fast_min(ay.fast_max(by))
+                .fast_min(az.fast_max(bz))
+                .fast_min(best);
+            // A NaN (a ray in a box face's plane along an axis it has no component on, a set
+            // of measure zero) makes the test fail.
             near.simd_le(far).select(near, inf)
         };
         let nearest = |t: f64x4| t.to_array().into_iter().fold(f64::INFINITY, f64::min);
