@@ -33,34 +33,23 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     // Single-threaded: rays per second per core.
     let mut r = digitus::rng::stream(1, "bench", 0);
-    let rays = scan_laser(&s.instruments.laser, &scenes[4], &frame, &mut r)
-        .unwrap()
-        .rays as u64;
-    g.throughput(Throughput::Elements(rays));
-    g.bench_function("laser_pose_72_rays", |b| {
-        b.iter(|| scan_laser(&s.instruments.laser, &scenes[4], &frame, &mut r).unwrap())
-    });
-    let rays = scan_white_light(&s.instruments.white_light, &scenes[4], &rig, &mut r)
-        .unwrap()
-        .rays as u64;
-    g.throughput(Throughput::Elements(rays));
-    g.bench_function("white_light_pose_72_rays", |b| {
-        b.iter(|| scan_white_light(&s.instruments.white_light, &scenes[4], &rig, &mut r).unwrap())
-    });
-    let rays = scan_laser(&s.instruments.laser, &ideal[4], &frame, &mut r)
-        .unwrap()
-        .rays as u64;
-    g.throughput(Throughput::Elements(rays));
-    g.bench_function("ideal_laser_pose_72_rays", |b| {
-        b.iter(|| scan_laser(&s.instruments.laser, &ideal[4], &frame, &mut r).unwrap())
-    });
-    let rays = scan_white_light(&s.instruments.white_light, &ideal[4], &rig, &mut r)
-        .unwrap()
-        .rays as u64;
-    g.throughput(Throughput::Elements(rays));
-    g.bench_function("ideal_white_light_pose_72_rays", |b| {
-        b.iter(|| scan_white_light(&s.instruments.white_light, &ideal[4], &rig, &mut r).unwrap())
-    });
+    for (prefix, set) in [("", &scenes), ("ideal_", &ideal)] {
+        let scene = &set[4];
+        let rays = scan_laser(&s.instruments.laser, scene, &frame, &mut r)
+            .unwrap()
+            .rays as u64;
+        g.throughput(Throughput::Elements(rays));
+        g.bench_function(format!("{prefix}laser_pose_72_rays"), |b| {
+            b.iter(|| scan_laser(&s.instruments.laser, scene, &frame, &mut r).unwrap())
+        });
+        let rays = scan_white_light(&s.instruments.white_light, scene, &rig, &mut r)
+            .unwrap()
+            .rays as u64;
+        g.throughput(Throughput::Elements(rays));
+        g.bench_function(format!("{prefix}white_light_pose_72_rays"), |b| {
+            b.iter(|| scan_white_light(&s.instruments.white_light, scene, &rig, &mut r).unwrap())
+        });
+    }
     g.finish();
 
     // Making the as-built finger: three links tessellated and their hierarchies built.

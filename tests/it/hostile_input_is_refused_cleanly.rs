@@ -522,6 +522,24 @@ fn outputs_never_follow_links_or_leave_out() {
     );
 }
 
+/// `digitus montecarlo SCENARIO --trials N --threads 2 --no-rrd --out OUT EXTRA…` from the root.
+fn montecarlo(scenario: &str, out: &Path, trials: usize, extra: &[&str]) -> Output {
+    let trials = trials.to_string();
+    let mut args = vec![
+        "montecarlo",
+        scenario,
+        "--trials",
+        &trials,
+        "--threads",
+        "2",
+        "--no-rrd",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    digitus_within(&root(), &args, Duration::from_secs(300))
+}
+
 /// `--resume` refuses records that are not its study's: another seed's trials copied in.
 #[test]
 fn resume_refuses_another_studys_records() {
@@ -529,21 +547,7 @@ fn resume_refuses_another_studys_records() {
     let a = dir.path().join("a");
     let b = dir.path().join("b");
     let other = quick_with(dir.path(), "other.toml", "seed = 99");
-    let study = |scenario: &str, out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "montecarlo",
-            scenario,
-            "--trials",
-            "3",
-            "--threads",
-            "2",
-            "--no-rrd",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        digitus_within(&root(), &args, Duration::from_secs(300))
-    };
+    let study = |scenario: &str, out: &Path, extra: &[&str]| montecarlo(scenario, out, 3, extra);
     succeeds(study("scenarios/ci/ideal.toml", &a, &[]));
     succeeds(study(other.to_str().unwrap(), &b, &[]));
     let foreign = std::fs::read_to_string(a.join("trials.jsonl")).unwrap();
@@ -563,21 +567,7 @@ fn resume_refuses_another_studys_records() {
 fn study_records_must_fit_the_sweep() {
     let dir = tempfile::tempdir().unwrap();
     let a = dir.path().join("a");
-    let study = |extra: &[&str]| {
-        let mut args = vec![
-            "montecarlo",
-            "scenarios/ci/ideal.toml",
-            "--trials",
-            "2",
-            "--threads",
-            "2",
-            "--no-rrd",
-            "--out",
-            a.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        digitus_within(&root(), &args, Duration::from_secs(300))
-    };
+    let study = |extra: &[&str]| montecarlo("scenarios/ci/ideal.toml", &a, 2, extra);
     succeeds(study(&[]));
     let trials = a.join("trials.jsonl");
     let good = std::fs::read_to_string(&trials).unwrap();
