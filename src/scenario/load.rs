@@ -49,6 +49,9 @@ pub fn load_file(path: &Path) -> Result<Scenario, ScenarioError> {
 /// The most triangles a link's mesh may have (paper.toml's as-built links have about 80 000).
 pub const MAX_MESH_TRIANGLES: usize = 5_000_000;
 
+/// The most flats an as-built link may have (paper.toml's have four).
+const MAX_FLATS: usize = 16;
+
 /// Reads each phalanx's `mesh`, its path relative to the layer (of `layers`, the file first)
 /// that sets it, and checks that it is a closed surface of about the link's size in mm.
 fn attach_meshes(s: &mut Scenario, layers: &[(&Path, &str)]) -> Result<(), ScenarioError> {
@@ -1112,6 +1115,30 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
                     format!(
                         "expected from_mm < to_mm within the link ({:.4}–{:.4} mm, knuckles included), found {}–{}",
                         reach.start(), reach.end(), f.from_mm, f.to_mm
+                    ),
+                ));
+            }
+        }
+        if a.flats.len() > MAX_FLATS {
+            faults.push((
+                key("flats"),
+                format!(
+                    "expected at most {MAX_FLATS} flats, found {}",
+                    a.flats.len()
+                ),
+            ));
+        }
+        // The work the tessellation implies, bounded before any vertex is made: about
+        // 2·(2πr/edge)·((length + 2 knuckles)/edge) triangles.
+        if !a.is_nominal() && edge > 0.0 && l.is_finite() && r.is_finite() {
+            let around = (std::f64::consts::TAU * r / edge / 4.0).ceil() * 4.0;
+            let along = ((l + 2.0 * a.knuckle_radius_mm.max(0.0)) / edge).ceil();
+            let triangles = 2.0 * around * (along + 1.0);
+            if !(triangles <= MAX_MESH_TRIANGLES as f64) {
+                faults.push((
+                    key("tessellation_mm"),
+                    format!(
+                        "a tessellation of {edge} mm makes about {triangles:.3e} triangles of this link, expected at most {MAX_MESH_TRIANGLES}: a coarser edge"
                     ),
                 ));
             }

@@ -178,7 +178,7 @@ mod tests {
             serde_json::from_value::<TrialRecord>(v.clone()).unwrap(),
             record(2)
         );
-        v["bogus"] = serde_json::json!(1);
+        v["bogus"] = serde_json::Value::from(1);
         let e = serde_json::from_value::<TrialRecord>(v)
             .unwrap_err()
             .to_string();

@@ -47,6 +47,10 @@ fn fails_with(o: &Output, code: i32, needles: &[&str]) {
 #[test]
 fn impossible_values_and_unbounded_work_are_refused_by_key() {
     let dir = tempfile::tempdir().unwrap();
+    let flats = format!(
+        "[phalanges.medial.as_built]\nflats = [{}]",
+        vec!["{ azimuth_deg = 90.0, depth_mm = 1.0, from_mm = 0.0, to_mm = 3.0 }"; 17].join(", ")
+    );
     let cases = [
         (
             "[phalanges.medial]\nlength_mm = 1e300",
@@ -91,6 +95,12 @@ fn impossible_values_and_unbounded_work_are_refused_by_key() {
             "reconstruct.external_timeout_s",
         ),
         ("[montecarlo]\ntrials = 1000000000000", "montecarlo.trials"),
+        // The medial link tessellated at 0.02 mm: about 7.5·10⁶ triangles.
+        (
+            "[phalanges.medial.as_built]\ntessellation_mm = 0.02",
+            "phalanges.medial.as_built.tessellation_mm",
+        ),
+        (flats.as_str(), "phalanges.medial.as_built.flats"),
     ];
     for (i, &(extra, key)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");
