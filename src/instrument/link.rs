@@ -57,8 +57,7 @@ impl Links {
             if g.as_built.is_nominal() {
                 return None;
             }
-            let mut r = rng::stream(seed, &format!("instrument/as_built/{p}"), 0);
-            Some(Arc::new(LinkBody::new(&as_built_mesh(p, g, &mut r))))
+            Some(Arc::new(LinkBody::new(&procedural(p, g, seed))))
         });
         Links { bodies }
     }
@@ -71,10 +70,16 @@ impl Links {
             if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
                 return (**m).clone();
             }
-            let mut r = rng::stream(seed, &format!("instrument/as_built/{p}"), 0);
-            as_built_mesh(p, g, &mut r)
+            procedural(p, g, seed)
         })
     }
+}
+
+/// Phalanx `p`'s as-built surface for `seed`, its form error drawn from the stream keyed
+/// `instrument/as_built/<phalanx>`.
+fn procedural(p: Phalanx, g: &PhalanxGeometry, seed: u64) -> TriangleMesh {
+    let mut r = rng::stream(seed, &format!("instrument/as_built/{p}"), 0);
+    as_built_mesh(p, g, &mut r)
 }
 
 impl Links {
@@ -653,7 +658,7 @@ mod tests {
         let vertices = m.vertices.iter().map(|v| DVec3::from_array(*v)).collect();
         let theirs = TriMesh::new(vertices, m.triangles.clone()).unwrap();
         let mut r = rng::stream(4, "test/link/rays", 0);
-        let (mut hits, mut misses) = (0, 0);
+        let (mut hits, mut misses, mut edges) = (0, 0, 0);
         for _ in 0..20_000 {
             let origin = DVec3::new(
                 r.random_range(-40.0..70.0),
@@ -679,13 +684,24 @@ mod tests {
                         "{t} vs {}",
                         h.time_of_impact
                     );
-                    assert!(n.dot(h.normal) > 1.0 - 1e-9 || (t - h.time_of_impact).abs() < 1e-9);
+                    // The same triangle's normal, facing the ray; a ray through an edge
+                    // may be given either triangle of it (rare).
+                    assert!(
+                        n.dot(d) < 0.0 && h.normal.dot(d) <= 0.0,
+                        "{n:?}, {:?}",
+                        h.normal
+                    );
+                    edges += usize::from(n.dot(h.normal) < 1.0 - 1e-9);
                 }
                 (None, None) => misses += 1,
                 (a, b) => panic!("disagree: ours {a:?}, parry {b:?}"),
             }
         }
         assert!(hits > 3000 && misses > 3000, "{hits} hits, {misses} misses");
+        assert!(
+            edges * 200 < hits,
+            "{edges} of {hits} hits on another triangle than parry's"
+        );
     }
 
     #[test]

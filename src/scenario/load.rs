@@ -63,10 +63,7 @@ fn attach_meshes(s: &mut Scenario, layers: &[(&Path, &str)]) -> Result<(), Scena
         };
         let set_in = layers
             .iter()
-            .find(|(_, t)| {
-                span_of_key(t, &key)
-                    .is_some_and(|span| key_at(t, &span).is_some_and(|k| is_key(&k, &key)))
-            })
+            .find(|(_, t)| sets_key(t, &key))
             .unwrap_or(&layers[0]);
         let (file, text) = *set_in;
         let invalid = |message: String| {
@@ -319,16 +316,17 @@ fn parse_str(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
     })
 }
 
+/// Whether `text` sets `key` itself (or an element of it), not only a key that contains it.
+fn sets_key(text: &str, key: &str) -> bool {
+    span_of_key(text, key).is_some_and(|span| key_at(text, &span).is_some_and(|k| is_key(&k, key)))
+}
+
 /// A fault about several keys together (`a|b|c`, the work a scenario implies) is reported at
 /// the first of them that the first layer sets, then its base, and so on; or at the first.
 fn one_key(keys: &str, texts: &[&str]) -> String {
-    let set_in = |text: &str, key: &str| {
-        span_of_key(text, key)
-            .is_some_and(|span| key_at(text, &span).is_some_and(|k| is_key(&k, key)))
-    };
     texts
         .iter()
-        .find_map(|t| keys.split('|').find(|k| set_in(t, k)))
+        .find_map(|t| keys.split('|').find(|k| sets_key(t, k)))
         .unwrap_or_else(|| keys.split('|').next().unwrap_or(keys))
         .to_string()
 }
