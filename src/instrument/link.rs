@@ -36,6 +36,9 @@ pub struct LinkBody {
 #[derive(Clone, Default)]
 pub struct Links {
     pub bodies: PerPhalanx<Option<Arc<LinkBody>>>,
+    /// Where each body's own frame (its drawing's origin on the nominal axis) sits in its link
+    /// frame, mm: minus the pin's offset (`[phalanges.<name>.pin] offset_mm`), zero nominally.
+    pub body_origin: PerPhalanx<DVec3>,
 }
 
 impl Links {
@@ -59,20 +62,38 @@ impl Links {
             }
             Some(Arc::new(LinkBody::new(&procedural(p, g, seed))))
         });
-        Links { bodies }
+        Links {
+            bodies,
+            body_origin: PerPhalanx::from_fn(|p| body_origin(&s.phalanges[p])),
+        }
     }
 
     /// Every link as a mesh (the nominal ones tessellated at the default edge): what
     /// `digitus mesh` writes and the recording shows.
+    /// Each in its link frame: displaced from its pins by the pin offset.
     pub fn meshes(s: &Scenario, seed: u64) -> PerPhalanx<TriangleMesh> {
         PerPhalanx::from_fn(|p: Phalanx| {
             let g = &s.phalanges[p];
-            if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
-                return (**m).clone();
+            let mut m = match g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
+                Some(m) => (**m).clone(),
+                None => procedural(p, g, seed),
+            };
+            let o = body_origin(g);
+            if o != DVec3::ZERO {
+                for v in &mut m.vertices {
+                    *v = (DVec3::from_array(*v) + o).to_array();
+                }
             }
-            procedural(p, g, seed)
+            m
         })
     }
+}
+
+/// Where the body's own frame sits in the link frame, mm: the pins are at `offset_mm` from the
+/// body's axis, so the body is at minus that from the pins.
+fn body_origin(g: &PhalanxGeometry) -> DVec3 {
+    let [x, y] = g.pin.offset_mm;
+    -DVec3::new(x, y, 0.0)
 }
 
 /// Phalanx `p`'s as-built surface for `seed`, its form error drawn from the stream keyed
@@ -588,6 +609,7 @@ mod tests {
             mass_g: 7.0,
             as_built: a,
             mesh: None,
+            pin: Default::default(),
         }
     }
 

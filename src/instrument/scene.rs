@@ -320,12 +320,21 @@ impl Scene {
         });
         let mut shapes = Vec::with_capacity(4);
         for (p, a) in Phalanx::ALL.iter().zip(&axes) {
-            let nominal = Capped::new(a.start, a.end, a.radius);
+            // The body sits off its pins by the pin offset; the pin line stays the axis.
+            let mut frame = LinkFrame::new(a.start, a.end - a.start);
+            let (mut start, mut end) = (a.start, a.end);
+            let shift = links.body_origin[*p];
+            if shift != DVec3::ZERO {
+                frame.origin = frame.to_base(shift);
+                let moved = frame.origin - a.start;
+                (start, end) = (start + moved, end + moved);
+            }
+            let nominal = Capped::new(start, end, a.radius);
             let shape = match &links.bodies[*p] {
                 None => Shape::Cylinder(nominal),
                 Some(body) => Shape::Mesh {
                     body: body.clone(),
-                    frame: LinkFrame::new(a.start, a.end - a.start),
+                    frame,
                     nominal,
                 },
             };
@@ -572,6 +581,71 @@ mod tests {
             hits > 10_000 && caps > 50 && tables > 500,
             "{hits} hits, {caps} on caps, {tables} on the table"
         );
+    }
+
+    #[test]
+    fn a_pin_offset_moves_the_body_and_not_its_pin_line() {
+        // The medial link's pins at (0.12, −0.07) mm from its body's axis: the body (closed
+        // form, and as a mesh) is the same surface moved by minus that in the link frame, the
+        // other links and the pin lines stay.
+        use crate::physics::{RunConditions, simulate_sweep};
+        use crate::scenario::AsBuilt;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ideal.toml");
+        let base = crate::scenario::load_file(&path).unwrap();
+        let mech = Mechanism::from_scenario(&base);
+        let sweep = simulate_sweep(&base, &RunConditions::nominal(11)).unwrap();
+        let pose = &sweep.poses[7];
+        let mut r = crate::rng::stream(6, "test/pin_offset", 0);
+        for meshed in [false, true] {
+            let mut s = base.clone();
+            if meshed {
+                s.phalanges.medial.as_built = AsBuilt {
+                    bow_mm: 0.3,
+                    ..Default::default()
+                };
+            }
+            let plain = Scene::with_links(&mech, &Links::from_scenario(&s, 1), pose, None);
+            s.phalanges.medial.pin.offset_mm = [0.12, -0.07];
+            let links = Links::from_scenario(&s, 1);
+            let moved = Scene::with_links(&mech, &links, pose, None);
+            let a = plain.axes[1];
+            assert_eq!(moved.axes, plain.axes, "the pin lines stay");
+            let frame = LinkFrame::new(a.start, a.end - a.start);
+            let shift = frame.dir_to_base(DVec3::new(-0.12, 0.07, 0.0));
+            let mut hits = 0;
+            for _ in 0..2000 {
+                let target = a.start
+                    + (a.end - a.start) * r.random_range(0.05..0.95)
+                    + DVec3::new(0.0, 0.0, r.random_range(-4.0..4.0));
+                let o = target
+                    + DVec3::new(
+                        r.random_range(-1.0..1.0),
+                        r.random_range(-1.0..1.0),
+                        r.random_range(-1.0..1.0),
+                    )
+                    .normalize()
+                        * 60.0;
+                let d = (target - o).normalize();
+                let here = moved.cast_body(o, d, 200.0, Body::Medial);
+                let there = plain.cast_body(o - shift, d, 200.0, Body::Medial);
+                match (here, there) {
+                    (Some(h), Some(t)) => {
+                        hits += 1;
+                        assert!((h.point - (t.point + shift)).length() < 1e-9, "{meshed}");
+                        assert!((h.normal - t.normal).length() < 1e-9);
+                    }
+                    (None, None) => {}
+                    other => panic!("meshed {meshed}: one scene hit, the other not: {other:?}"),
+                }
+                for body in [Body::Proximal, Body::Distal] {
+                    assert_eq!(
+                        moved.cast_body(o, d, 200.0, body),
+                        plain.cast_body(o, d, 200.0, body)
+                    );
+                }
+            }
+            assert!(hits > 1500, "{hits} hits");
+        }
     }
 
     #[test]

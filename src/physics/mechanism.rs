@@ -2,6 +2,9 @@
 //! moment arms, the masses under gravity. Both the rapier sweep and the oracle evaluate the
 //! tendon forces through this one definition, so they differ only in how they find equilibrium.
 
+use glam::DVec3;
+
+use super::truth::LinkPose;
 use crate::Phalanx;
 use crate::scenario::Scenario;
 
@@ -69,6 +72,8 @@ pub struct Mechanism {
     pub antagonist_preload: f64,
     /// Gravity in the base frame, m/s².
     pub gravity: [f64; 3],
+    /// Radial clearance of each phalanx's proximal pin in its hole, m.
+    pub clearance: [f64; 3],
 }
 
 impl Mechanism {
@@ -105,6 +110,7 @@ impl Mechanism {
             antagonist_stiffness: s.antagonist.stiffness_n_per_mm / MM,
             antagonist_preload: s.antagonist.preload_n,
             gravity: s.physics.gravity_mm_per_s2.map(|a| a * MM),
+            clearance: Phalanx::ALL.map(|p| g(p).pin.clearance_mm * MM),
         }
     }
 
@@ -243,6 +249,46 @@ impl Mechanism {
         std::array::from_fn(|i| t[i] + s[i] + g[i])
     }
 
+    /// The links as they sit in their pins' clearance: each phalanx, and everything distal of
+    /// it, displaced from its nominal place on its proximal pin by that pin's clearance, in
+    /// the direction of the load the pin carries — the force the rest of the finger puts on
+    /// the chain from that phalanx to the tip, in the flexion plane (the clearance is radial).
+    /// That force is the subchain's weight and the two tendons' tensions; each tendon pulls
+    /// the subchain towards the base along the bisector of the two links it joins there (an
+    /// assumption of this model, which has moment arms, not tendon paths: the tendon crosses
+    /// the joint between the channels of both links). The statics keep the nominal hinge: a
+    /// clearance of hundredths of a millimetre changes the moment arms by well under 1 %.
+    /// Joint angles, the rotations about the pins, are unchanged. `links` in m.
+    pub fn seated_links(
+        &self,
+        links: [LinkPose; 3],
+        tension: f64,
+        antagonist_tension: f64,
+    ) -> [LinkPose; 3] {
+        if self.clearance.iter().all(|c| *c == 0.0) {
+            return links;
+        }
+        let [gx, gy, _] = self.gravity;
+        let mut out = links;
+        let mut shift = DVec3::ZERO;
+        for p in 0..3 {
+            if self.clearance[p] > 0.0 {
+                let before = if p == 0 { DVec3::X } else { links[p - 1].axis };
+                let bisector = (before + links[p].axis).normalize_or_zero();
+                let weight: f64 = self.masses[p..].iter().sum();
+                let mut load = -bisector * (tension.max(0.0) + antagonist_tension.max(0.0))
+                    + DVec3::new(gx, gy, 0.0) * weight;
+                load.z = 0.0;
+                // No load, no preferred side: the link stays centred.
+                if load.length() > 1e-12 {
+                    shift += load.normalize() * self.clearance[p];
+                }
+            }
+            out[p].hinge += shift;
+        }
+        out
+    }
+
     /// Upper bound of the joint-space stiffness of the tendons and springs, N·m/rad: sizes the
     /// numerical armature of the rapier model.
     pub fn stiffest_mode(&self) -> f64 {
@@ -302,6 +348,7 @@ mod tests {
             antagonist_stiffness: 500.0,
             antagonist_preload: 2.0,
             gravity: [0.0, -9.81, 0.0],
+            clearance: [0.0; 3],
         }
     }
 
@@ -325,6 +372,72 @@ mod tests {
                 -grad
             );
         }
+    }
+
+    /// The links of `m` at `q` as the rapier world reports them: on their nominal pins.
+    fn nominal_links(m: &Mechanism, q: &[f64; 3]) -> [LinkPose; 3] {
+        let pts = m.hinge_points(q);
+        let phi = Mechanism::absolute_angles(q);
+        std::array::from_fn(|j| LinkPose {
+            hinge: DVec3::new(pts[j][0], pts[j][1], 0.0),
+            axis: DVec3::new(phi[j].cos(), phi[j].sin(), 0.0),
+            angle: phi[j],
+        })
+    }
+
+    #[test]
+    fn clearance_seats_each_link_its_clearance_away_along_the_load() {
+        let mut m = mech();
+        m.clearance = [20e-6, 0.0, 50e-6];
+        let q = [0.3, 0.9, 0.6];
+        let nominal = nominal_links(&m, &q);
+        // Without gravity the load is the tendons' pull towards the base, along the bisector
+        // of the links each pin joins (the base runs along +x into the proximal pin).
+        m.gravity = [0.0; 3];
+        let seated = m.seated_links(nominal, 4.0, 1.5);
+        let end = |l: &LinkPose, j: usize| l.hinge + l.axis * m.lengths[j];
+        for j in 0..3 {
+            assert_eq!(seated[j].axis, nominal[j].axis, "a clearance turns no link");
+            let seat = if j == 0 {
+                DVec3::ZERO
+            } else {
+                end(&seated[j - 1], j - 1)
+            };
+            let gap = seated[j].hinge - seat;
+            assert!(
+                (gap.length() - m.clearance[j]).abs() < 1e-15,
+                "link {j}: {gap}"
+            );
+            if m.clearance[j] > 0.0 {
+                let before = if j == 0 {
+                    DVec3::X
+                } else {
+                    nominal[j - 1].axis
+                };
+                let bisector = (before + nominal[j].axis).normalize();
+                let cos = gap.normalize().dot(-bisector);
+                assert!(
+                    (cos - 1.0).abs() < 1e-12,
+                    "link {j}: along {cos} of the pull"
+                );
+            }
+        }
+        // Slack tendons: each subchain hangs on its pin, displaced along gravity.
+        m.gravity = [0.0, -9.81, 0.0];
+        let hanging = m.seated_links(nominal, 0.0, 0.0);
+        let drop = hanging[0].hinge - nominal[0].hinge;
+        assert!(
+            (drop - DVec3::new(0.0, -20e-6, 0.0)).length() < 1e-15,
+            "{drop}"
+        );
+        let drop = hanging[2].hinge - nominal[2].hinge;
+        assert!(
+            (drop - DVec3::new(0.0, -70e-6, 0.0)).length() < 1e-15,
+            "{drop}"
+        );
+        // No clearance: the links as given, bit for bit.
+        m.clearance = [0.0; 3];
+        assert_eq!(m.seated_links(nominal, 4.0, 1.5), nominal);
     }
 
     #[test]

@@ -93,7 +93,11 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
             motor_actual: motor,
             joints: q,
             inclinations: inclinations(&mech.gravity, &q),
-            links: fw.link_poses(),
+            links: mech.seated_links(
+                fw.link_poses(),
+                mech.actuator_tension(motor, &q),
+                mech.antagonist_tension(motor, &q),
+            ),
             tension: mech.actuator_tension(motor, &q),
             antagonist_tension: mech.antagonist_tension(motor, &q),
             settle_steps: steps,

@@ -932,6 +932,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     }
     physical_ranges(s, &mut faults);
     as_built_ranges(s, &mut faults);
+    pin_ranges(s, &mut faults);
     work_bounds(s, &mut faults);
     faults
 }
@@ -1145,6 +1146,38 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
             faults.push((
                 format!("phalanges.{p}.mesh|phalanges.{p}.as_built"),
                 "expected either a mesh or as-built features, not both: a mesh is the link as built".into(),
+            ));
+        }
+    }
+}
+
+/// A pin may sit off the link's axis by up to a quarter of its radius either way, along or
+/// across, and its hole may be up to a tenth of the radius larger than the pin: far beyond any
+/// part that would be assembled (paper.toml's figures are hundredths of a millimetre), and
+/// still a link on its pins.
+fn pin_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    for p in Phalanx::ALL {
+        let g = &s.phalanges[p];
+        let r = g.radius_mm;
+        for (axis, v) in ["x", "y"].iter().zip(g.pin.offset_mm) {
+            if !(v.is_finite() && v.abs() <= 0.25 * r) {
+                faults.push((
+                    format!("phalanges.{p}.pin.offset_mm"),
+                    format!(
+                        "expected each of x, y within ±{:.4} mm (a quarter of the radius), found {axis} = {v}",
+                        0.25 * r
+                    ),
+                ));
+            }
+        }
+        let c = g.pin.clearance_mm;
+        if !(c.is_finite() && (0.0..=0.1 * r).contains(&c)) {
+            faults.push((
+                format!("phalanges.{p}.pin.clearance_mm"),
+                format!(
+                    "expected 0–{:.4} mm (up to a tenth of the radius), found {c}",
+                    0.1 * r
+                ),
             ));
         }
     }

@@ -77,6 +77,34 @@ pub struct PhalanxGeometry {
     /// positive flexion turning x towards y, so y points to the palm. Replaces `as_built`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<LinkMesh>,
+    /// How the link sits on its pins, where not exactly on its axis without play: what the
+    /// scanners see (the truth's joint angles stay rotations about the pins). Absent: nominal.
+    #[serde(default, skip_serializing_if = "PinFit::is_nominal")]
+    pub pin: PinFit,
+}
+
+/// How a link sits on its pins (`[phalanges.<name>.pin]`). Both defaults are the nominal hinge
+/// (zero); paper.toml's figures are assumptions.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PinFit {
+    /// Where the link's pin holes sit relative to its body's nominal axis, in the link frame
+    /// (x along the link, y to the palm): both holes drilled off by the same amount, so the
+    /// pin-to-pin line stays parallel to the body's axis and the kinematics keep their
+    /// nominal length, and the body sits at −offset from its pins.
+    #[serde(deserialize_with = "super::exact::array")]
+    pub offset_mm: [f64; 2],
+    /// Radial clearance of the proximal pin in its hole (hole radius minus pin radius): the
+    /// link, and everything distal of it, sits displaced by this much in the direction of the
+    /// load the pin carries (see `physics::Mechanism::seated_links`).
+    pub clearance_mm: f64,
+}
+
+impl PinFit {
+    /// Whether the link sits on its pins exactly: on its axis, without play.
+    pub fn is_nominal(&self) -> bool {
+        self == &PinFit::default()
+    }
 }
 
 /// A link's mesh file as the scenario names it, and its triangles once loaded.

@@ -19,7 +19,7 @@ fn merge(table: &mut toml_edit::Table, new: &toml::Value) {
     let Some(map) = new.as_table() else { return };
     for (key, value) in map {
         // How a link was built is never rewritten: calibration changes the statics only.
-        if key == "as_built" || key == "mesh" {
+        if key == "as_built" || key == "mesh" || key == "pin" {
             continue;
         }
         match value {

@@ -1,4 +1,4 @@
-//! An injected as-built feature has the effect an independent calculation predicts: the points
+//! An injected as-built feature has the effect an independent calculation predicts. The points
 //! of the medial phalanx's palmar half moved outwards by a ramp growing from 0 at its proximal
 //! pin to h at its distal one tilt its fitted axis (squared loss, nominal radius) by what the
 //! linearised least-squares problem of the same cloud gives, written here from first
@@ -12,10 +12,13 @@ use std::sync::Arc;
 
 use digitus::exchange::TriangleMesh;
 use digitus::instrument::{Body, LinkFrame, acquire_laser, as_built_mesh};
-use digitus::reconstruct::fit_cylinder;
-use digitus::scenario::{AsBuilt, LinkMesh, Scenario};
+use digitus::reconstruct::{
+    NominalFinger, PhalanxClouds, ReconstructSettings, View, fit_cylinder, fit_finger,
+};
+use digitus::scenario::{AsBuilt, FitMethod, LinkMesh, LossKind, Scenario};
 use digitus::{Phalanx, rng};
-use nalgebra::{Matrix4, Vector4};
+use glam::{DQuat, DVec3};
+use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
 
 use crate::common;
 
@@ -125,4 +128,219 @@ fn a_palmar_ramp_tilts_the_axis_as_the_linearised_fit_predicts() {
             "h = {h} mm: mean tilt {mean:.4}°, fit − prediction ≤ {worst:.5}° (flat link: ≤ {floor:.5}°)"
         );
     }
+}
+
+/// ci/ideal.toml with the medial link's pins at `offset` (mm, link frame) from its body's axis,
+/// the laser without noise or outliers, and the chain fit with the squared loss.
+fn pinned(offset: [f64; 2]) -> Scenario {
+    let mut s =
+        digitus::scenario::load_file(&common::root().join("scenarios/ci/ideal.toml")).unwrap();
+    s.phalanges.medial.pin.offset_mm = offset;
+    let laser = &mut s.instruments.laser;
+    laser.range_noise_mm = 0.0;
+    laser.outlier_fraction = 0.0;
+    s.reconstruct.method = FitMethod::Chain;
+    s.reconstruct.loss = LossKind::Squared;
+    s
+}
+
+/// The distance of `p` from the lateral surface of the tube of radius `r` from `h` along unit
+/// `d` for `l`: radial between the ends, to the nearer rim beyond them.
+fn tube(p: DVec3, h: DVec3, d: DVec3, l: f64, r: f64) -> f64 {
+    let s = (p - h).dot(d);
+    let rho = ((p - h) - d * s).length();
+    let beyond = s - s.clamp(0.0, l);
+    if beyond == 0.0 {
+        rho - r
+    } else {
+        (rho - r).hypot(beyond)
+    }
+}
+
+/// A planar chain of three axes about the truth's: the base hinge moved by x[0..3], the plane
+/// tilted by the small rotation (x[3], x[4], 0) about that hinge, each link's in-plane angle
+/// moved by x[5 + j]; the nominal lengths.
+fn chain(h0: DVec3, phi: [f64; 3], l: [f64; 3], x: &[f64; 8]) -> [(DVec3, DVec3); 3] {
+    let tilt = DQuat::from_scaled_axis(DVec3::new(x[3], x[4], 0.0));
+    let origin = h0 + DVec3::new(x[0], x[1], x[2]);
+    let mut at = DVec3::ZERO;
+    std::array::from_fn(|j| {
+        let a = phi[j] + x[5 + j];
+        let u = DVec3::new(a.cos(), a.sin(), 0.0);
+        let axis = (origin + tilt * at, tilt * u);
+        at += u * l[j];
+        axis
+    })
+}
+
+/// The least-squares chain of the same points, from first principles: Gauss–Newton on the tube
+/// distances with central-difference derivatives, started at the truth's pin lines (the step
+/// halved while it does not lower the cost). Returns the in-plane angle changes, rad.
+fn least_squares_chain(
+    points: &[Vec<DVec3>; 3],
+    h0: DVec3,
+    phi: [f64; 3],
+    l: [f64; 3],
+    r: [f64; 3],
+) -> [f64; 3] {
+    let residuals = |x: &[f64; 8]| -> Vec<f64> {
+        let axes = chain(h0, phi, l, x);
+        (0..3)
+            .flat_map(|j| points[j].iter().map(move |p| (j, *p)))
+            .map(|(j, p)| tube(p, axes[j].0, axes[j].1, l[j], r[j]))
+            .collect()
+    };
+    let cost = |x: &[f64; 8]| residuals(x).iter().map(|e| e * e).sum::<f64>();
+    let mut x = [0.0; 8];
+    for _ in 0..20 {
+        let e = residuals(&x);
+        let columns: Vec<Vec<f64>> = (0..8)
+            .map(|k| {
+                let h = 1e-6;
+                let (mut a, mut b) = (x, x);
+                a[k] += h;
+                b[k] -= h;
+                residuals(&a)
+                    .iter()
+                    .zip(residuals(&b))
+                    .map(|(p, m)| (p - m) / (2.0 * h))
+                    .collect()
+            })
+            .collect();
+        let mut jtj = SMatrix::<f64, 8, 8>::zeros();
+        let mut jte = SVector::<f64, 8>::zeros();
+        for a in 0..8 {
+            jte[a] = columns[a].iter().zip(&e).map(|(c, e)| c * e).sum();
+            for b in 0..8 {
+                jtj[(a, b)] = columns[a].iter().zip(&columns[b]).map(|(p, q)| p * q).sum();
+            }
+        }
+        let step = jtj.lu().solve(&(-jte)).expect("the chain is observed");
+        let before = cost(&x);
+        let mut scale = 1.0;
+        loop {
+            let trial: [f64; 8] = std::array::from_fn(|k| x[k] + scale * step[k]);
+            if cost(&trial) <= before || scale < 1e-6 {
+                x = trial;
+                break;
+            }
+            scale *= 0.5;
+        }
+        if step.norm() * scale < 1e-12 {
+            break;
+        }
+    }
+    [x[5], x[6], x[7]]
+}
+
+/// Over every pose: the medial and distal joints' angles (truth, degrees) and their errors as
+/// the pipeline's chain fit makes them and as the least-squares chain predicts, degrees.
+fn pin_errors(offset: [f64; 2]) -> Vec<([f64; 2], [f64; 2], [f64; 2])> {
+    let s = pinned(offset);
+    let finger = NominalFinger::from_scenario(&s);
+    let settings = ReconstructSettings::from(&s.reconstruct).fit;
+    let run = acquire_laser(&s, 7, None).unwrap();
+    run.scans
+        .iter()
+        .zip(&run.truth.poses)
+        .map(|(scan, pose)| {
+            // Each link's own points (the truth says which), in the base frame.
+            let points: [Vec<DVec3>; 3] = std::array::from_fn(|j| {
+                scan.clouds[j]
+                    .iter()
+                    .zip(&scan.truth[j])
+                    .filter(|(_, t)| t.body == Body::phalanx(j))
+                    .map(|(p, _)| run.frame.to_base(*p))
+                    .collect()
+            });
+            let clouds = PhalanxClouds {
+                clouds: points
+                    .each_ref()
+                    .map(|c| c.iter().map(|p| p.to_array()).collect()),
+                purged: 0,
+                detached: 0,
+                relabelled: 0,
+                other: 0,
+            };
+            let fit = fit_finger(&clouds, &finger, &settings, View::Complete).unwrap();
+            assert_eq!(fit.diagnostics.band_points_removed, 0);
+            let d = fit.directions().map(DVec3::from_array);
+            let inplane = |a: DVec3, b: DVec3| a.cross(b).z.atan2(a.dot(b));
+            let truth = [pose.joints[1], pose.joints[2]];
+            let fitted = [
+                inplane(d[0], d[1]) - truth[0],
+                inplane(d[1], d[2]) - truth[1],
+            ];
+            let phi = pose.links.map(|k| k.axis.y.atan2(k.axis.x));
+            let dphi = least_squares_chain(
+                &points,
+                pose.links[0].hinge * 1e3,
+                phi,
+                finger.length_mm,
+                finger.radius_mm,
+            );
+            let predicted = [dphi[1] - dphi[0], dphi[2] - dphi[1]];
+            (
+                truth.map(f64::to_degrees),
+                fitted.map(f64::to_degrees),
+                predicted.map(f64::to_degrees),
+            )
+        })
+        .collect()
+}
+
+/// A pin offset leaves each body's axis parallel to its pin line, so only the chain's
+/// continuity (each cylinder starts where the last ends) turns it into joint-angle errors: the
+/// fit makes them what the least-squares chain of the same points makes them. Across the link
+/// the mismatch at the next pin is e·cos θ of that joint, largest at the open finger and
+/// falling as it closes; along the link it is e·sin θ, but against the tube's length alone,
+/// which the few points at its ends locate, so it moves the joints by about a thousandth as
+/// much.
+#[test]
+fn a_pin_offset_biases_the_joints_as_the_least_squares_chain_of_the_same_points_predicts() {
+    let across = pin_errors([0.0, 0.1]);
+    let along = pin_errors([0.1, 0.0]);
+    let largest = |e: &[([f64; 2], [f64; 2], [f64; 2])]| {
+        e.iter()
+            .flat_map(|(_, f, _)| f.iter().map(|x| x.abs()))
+            .fold(0.0, f64::max)
+    };
+    for (offset, errors) in [([0.0, 0.1], &across), ([0.1, 0.0], &along)] {
+        for (k, (truth, fitted, predicted)) in errors.iter().enumerate() {
+            eprintln!(
+                "offset {offset:?} mm, pose {k}: joints {:.1}/{:.1}°, fitted error {:.5}/{:.5}°, predicted {:.5}/{:.5}°",
+                truth[0], truth[1], fitted[0], fitted[1], predicted[0], predicted[1]
+            );
+            for j in 0..2 {
+                // Measured: within 0.0001° (0.07 %) of each other.
+                assert!(
+                    (fitted[j] - predicted[j]).abs() <= 0.01 * predicted[j].abs() + 2e-5,
+                    "offset {offset:?}, pose {k}, joint {j}: fitted {}°, predicted {}°",
+                    fitted[j],
+                    predicted[j]
+                );
+            }
+        }
+    }
+    // Across: the distal joint's error falls from the open finger to the most flexed pose.
+    let open = across[0].1[1];
+    let (_, flexed) = across
+        .iter()
+        .map(|(t, f, _)| (t[1], f[1]))
+        .fold((f64::MIN, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    assert!(
+        open > 0.2,
+        "0.1 mm across moves the open distal joint by {open}°"
+    );
+    assert!(
+        flexed.abs() < 0.3 * open,
+        "open {open}°, most flexed {flexed}°"
+    );
+    // Along: a thousandth of that.
+    assert!(
+        largest(&along) < 0.01 * largest(&across),
+        "along {}°, across {}°",
+        largest(&along),
+        largest(&across)
+    );
 }

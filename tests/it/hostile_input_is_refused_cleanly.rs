@@ -101,6 +101,14 @@ fn impossible_values_and_unbounded_work_are_refused_by_key() {
             "phalanges.medial.as_built.tessellation_mm",
         ),
         (flats.as_str(), "phalanges.medial.as_built.flats"),
+        (
+            "[phalanges.distal.pin]\noffset_mm = [0.0, 9.0]",
+            "phalanges.distal.pin.offset_mm",
+        ),
+        (
+            "[phalanges.proximal.pin]\nclearance_mm = -0.01",
+            "phalanges.proximal.pin.clearance_mm",
+        ),
     ];
     for (i, &(extra, key)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");
@@ -130,6 +138,11 @@ fn fixed_size_arrays_of_the_wrong_length_are_refused_by_key() {
             "[physics]\ngravity_mm_per_s2 = [0.0, -9810.0]".to_string(),
             "physics.gravity_mm_per_s2",
             "invalid length 2, expected an array of length 3",
+        ),
+        (
+            "[phalanges.medial.pin]\noffset_mm = [0.01, 0.02, 0.03]".to_string(),
+            "phalanges.medial.pin.offset_mm",
+            "invalid length 3, expected an array of length 2",
         ),
         (
             "[instruments.white_light]\npixels = [3296, 2472, 99]".to_string(),
