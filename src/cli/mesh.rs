@@ -1,7 +1,8 @@
 //! `digitus mesh`: each link as the scanners see it, as binary STL in the link frame (mm), for
 //! CloudCompare, MeshLab or Open3D: the as-built surface of `[phalanges.<name>.as_built]` (its
 //! random form error drawn for the seed), the user's mesh as read, or the nominal cylinder
-//! tessellated.
+//! tessellated; each displaced off its pins by `[phalanges.<name>.pin] offset_mm` (a pin's
+//! clearance is not in the mesh: it is where the load seats the link, pose by pose).
 
 use std::path::Path;
 

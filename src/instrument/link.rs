@@ -150,13 +150,15 @@ impl LinkBody {
 }
 
 /// One node of the hierarchy: its bounds, and either two children (`first`, `first + 1`; the
-/// nodes are stored so) or, for a leaf, `count` triangles from `first`.
+/// nodes are stored so; split along `axis`, the lower half first) or, for a leaf, `count`
+/// triangles from `first`.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     lo: DVec3,
     hi: DVec3,
     first: u32,
-    count: u32,
+    count: u16,
+    axis: u16,
 }
 
 /// A triangle as its corner and two edges (Möller–Trumbore's form).
@@ -184,6 +186,11 @@ struct Bvh {
 /// 1.70, 1.67 M rays/s against 1.72 at 8).
 const LEAF: usize = 8;
 
+/// How far past its edges, as a share of its barycentric extent, a ray still meets a triangle:
+/// a nanometre of a millimetre-sized facet, far below any instrument's resolution, and far
+/// above the rounding of the edge tests (1e-16).
+const EDGE: f64 = 1e-9;
+
 impl Bvh {
     fn new(m: &TriangleMesh) -> Bvh {
         let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
@@ -206,6 +213,7 @@ impl Bvh {
             hi: DVec3::ZERO,
             first: 0,
             count: 0,
+            axis: 0,
         });
         let mut work = vec![(0usize, 0usize, order.len())];
         while let Some((at, start, end)) = work.pop() {
@@ -225,7 +233,7 @@ impl Bvh {
             nodes[at].hi = hi + pad;
             if part.len() <= LEAF {
                 nodes[at].first = start as u32;
-                nodes[at].count = part.len() as u32;
+                nodes[at].count = part.len() as u16;
                 continue;
             }
             let ext = chi - clo;
@@ -245,9 +253,11 @@ impl Bvh {
                     hi: DVec3::ZERO,
                     first: 0,
                     count: 0,
+                    axis: 0,
                 });
             }
             nodes[at].first = left as u32;
+            nodes[at].axis = axis as u16;
             work.push((left + 1, start + mid, end));
             work.push((left, start, start + mid));
         }
@@ -280,8 +290,10 @@ impl Bvh {
         let mut best = f64x4::new(max);
         let mut hit = f64x4::splat(-1.0);
         // The distance at which each ray enters `n`'s box, or infinity where it misses.
-        // (lo − o)·(1/d), not lo/d − o/d: a ray with no component along an axis (every laser
-        // ray has none along its link) gets ±∞ there, where the fused form gives ∞ − ∞.
+        // (lo − o)·(1/d), not lo·(1/d) − o·(1/d): a ray with no component along an axis (every
+        // laser ray has none along its link) gets ±∞ there, where the fused form gives
+        // ∞ − ∞; and one with a component of rounding size (1e-17) gets o/d of 1e19, whose
+        // rounding alone is a thousand millimetres in the fused form.
         let slab = |n: &Node, best: f64x4| {
             let s = f64x4::splat;
             let (ax, bx) = ((s(n.lo.x) - ox) * ix, (s(n.hi.x) - ox) * ix);
@@ -301,15 +313,26 @@ impl Bvh {
             // of measure zero) makes the test fail.
             near.simd_le(far).select(near, inf)
         };
-        let nearest = |t: f64x4| t.to_array().into_iter().fold(f64::INFINITY, f64::min);
-        let mut stack = [0u32; 64];
+        // The children in the order the rays meet them: the lower half first where the first
+        // ray runs up the split axis.
+        let ascending = [d[0].x >= 0.0, d[0].y >= 0.0, d[0].z >= 0.0];
+        let meets = |t: f64x4| t.simd_lt(inf).any();
+        // Each entry keeps the distances at which its rays enter its box: by the time it is
+        // popped the rays may all have hit something nearer, and then it is skipped.
+        let mut stack = [(0u32, inf); 64];
         let mut top = 0;
-        if nearest(slab(&self.nodes[0], best)) < f64::INFINITY {
+        let root = slab(&self.nodes[0], best);
+        if meets(root) {
+            stack[0] = (0, root);
             top = 1;
         }
         while top > 0 {
             top -= 1;
-            let n = &self.nodes[stack[top] as usize];
+            let (at, entry) = stack[top];
+            if !entry.simd_lt(best).any() {
+                continue;
+            }
+            let n = &self.nodes[at as usize];
             if n.count > 0 {
                 let start = n.first as usize;
                 for k in start..start + n.count as usize {
@@ -322,43 +345,53 @@ impl Bvh {
                     let py = dz * e2x - e2z * dx;
                     let pz = dx * e2y - e2x * dy;
                     let det = e1x * px + e1y * py + e1z * pz;
-                    let inv = one / det;
+                    // Tested before dividing by the determinant, against its magnitude (a
+                    // division a triangle was most of the test, and few triangles are hit),
+                    // and with the edges widened by `EDGE` of the triangle: a ray through a
+                    // shared edge would otherwise be refused by both triangles' rounding, and
+                    // the laser's rays, parallel to the rings of a link's tessellation, run
+                    // along its edges (4 in 10 000 hits went through to the far side).
+                    let sign = det & f64x4::splat(-0.0);
+                    let size = det ^ sign;
+                    let slack = size * f64x4::splat(EDGE);
                     let (sx, sy, sz) = (ox - s(t.a.x), oy - s(t.a.y), oz - s(t.a.z));
-                    let u = (sx * px + sy * py + sz * pz) * inv;
+                    let u = (sx * px + sy * py + sz * pz) ^ sign;
                     let qx = sy * e1z - e1y * sz;
                     let qy = sz * e1x - e1z * sx;
                     let qz = sx * e1y - e1x * sy;
-                    let v = (dx * qx + dy * qy + dz * qz) * inv;
-                    let dist = (e2x * qx + e2y * qy + e2z * qz) * inv;
-                    let ok = det.simd_ne(zero)
-                        & u.simd_ge(zero)
-                        & u.simd_le(one)
-                        & v.simd_ge(zero)
-                        & (u + v).simd_le(one)
-                        & dist.simd_gt(zero)
-                        & dist.simd_lt(best);
+                    let v = (dx * qx + dy * qy + dz * qz) ^ sign;
+                    let along = e2x * qx + e2y * qy + e2z * qz;
+                    let ok = size.simd_gt(zero)
+                        & (u + slack).simd_ge(zero)
+                        & (v + slack).simd_ge(zero)
+                        & (u + v).simd_le(size + slack)
+                        & (along ^ sign).simd_gt(zero);
                     if ok.any() {
+                        let dist = along * (one / det);
+                        let ok = ok & dist.simd_lt(best);
                         best = ok.select(dist, best);
                         hit = ok.select(f64x4::splat(k as f64), hit);
                     }
                 }
                 continue;
             }
-            let (l, r) = (n.first as usize, n.first as usize + 1);
-            let tl = nearest(slab(&self.nodes[l], best));
-            let tr = nearest(slab(&self.nodes[r], best));
-            // Push the farther first, so the nearer is walked first.
-            let (near, far, tn, tf) = if tl <= tr {
-                (l, r, tl, tr)
+            let (lower, upper) = (n.first, n.first + 1);
+            let (near, far) = if ascending[n.axis as usize] {
+                (lower, upper)
             } else {
-                (r, l, tr, tl)
+                (upper, lower)
             };
-            if tf < f64::INFINITY {
-                stack[top] = far as u32;
+            let (en, ef) = (
+                slab(&self.nodes[near as usize], best),
+                slab(&self.nodes[far as usize], best),
+            );
+            // Push the farther first, so the nearer is walked first.
+            if meets(ef) {
+                stack[top] = (far, ef);
                 top += 1;
             }
-            if tn < f64::INFINITY {
-                stack[top] = near as u32;
+            if meets(en) {
+                stack[top] = (near, en);
                 top += 1;
             }
         }
@@ -611,6 +644,51 @@ mod tests {
             mesh: None,
             pin: Default::default(),
         }
+    }
+
+    #[test]
+    fn rays_along_the_tessellation_edges_meet_the_near_side() {
+        // Regression: the laser's lines are perpendicular to the link, so its rays run
+        // parallel to the tessellation's rings, and where a line falls within rounding of a
+        // ring (paper.toml: at 14.999999999999995 mm, the ring at 15) both triangles of the
+        // shared edge refused its rays: 4 in 10 000 laser hits were on the far side.
+        let g = geometry(AsBuilt {
+            tessellation_mm: 0.25,
+            ..Default::default()
+        });
+        let m = as_built_mesh(Phalanx::Proximal, &g, &mut rng::stream(1, "test/link", 0));
+        let body = LinkBody::new(&m);
+        let mut rings: Vec<f64> = m.vertices.iter().map(|v| v[0]).collect();
+        rings.sort_by(f64::total_cmp);
+        rings.dedup();
+        let rings: Vec<f64> = rings
+            .into_iter()
+            .filter(|x| (1.0..29.0).contains(x))
+            .collect();
+        assert!(rings.len() > 100, "{} rings", rings.len());
+        let r = g.radius_mm;
+        let (mut rays, mut far) = (0, 0);
+        let shifts = [-2e-14, -5e-15, 0.0, 5e-15, 2e-14];
+        for x in rings.iter().flat_map(|x| shifts.map(|e| x + e)) {
+            for k in 0..360 {
+                let phi = (k as f64).to_radians();
+                let out = DVec3::new(0.0, phi.cos(), phi.sin());
+                let across = DVec3::new(0.0, -phi.sin(), phi.cos());
+                for offset in [-0.5 * r, -0.1, 0.0, 0.3 * r] {
+                    let origin = DVec3::new(x, 0.0, 0.0) + out * (r + 20.0) + across * offset;
+                    let Some((t, n)) = body.cast(origin, -out, 100.0) else {
+                        panic!("x = {x}, {k}°, {offset}: missed the link");
+                    };
+                    rays += 1;
+                    // The near side is within 20 mm and the chord's depth of the start.
+                    let near = 20.0 + r - (r * r - offset * offset).sqrt();
+                    if t > near + 0.01 || n.dot(-out) > 0.0 {
+                        far += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(far, 0, "{far} of {rays} rays met the far side");
     }
 
     #[test]

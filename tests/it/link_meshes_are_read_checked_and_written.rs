@@ -10,8 +10,8 @@ use digitus::scenario::load_file;
 
 use crate::common::{digitus, root, succeeds};
 
-/// The medial phalanx of paper.toml as built, every other link nominal, at ci/ideal.toml's
-/// sampling: `dir/asbuilt.toml`.
+/// The medial phalanx of paper.toml as built and on its pins, every other link nominal, at
+/// ci/ideal.toml's sampling: `dir/asbuilt.toml`.
 fn medial_as_built(dir: &Path) -> PathBuf {
     let paper = std::fs::read_to_string(root().join("scenarios/paper.toml")).unwrap();
     let start = paper.find("[phalanges.medial.as_built]").unwrap();
@@ -59,9 +59,20 @@ fn a_written_link_read_back_is_the_link_the_scanners_saw() {
     for p in ["proximal", "medial", "distal"] {
         assert!(meshes.join(format!("{p}.stl")).is_file(), "{p}.stl");
     }
-    // Read back relative to the scenario that names it.
-    let meshed = with_mesh(tmp.path(), "meshed.toml", "meshes/medial.stl");
+    // Read back relative to the scenario that names it. The mesh holds the body where it sits
+    // off its pins (the pin offset); the pin's clearance is the scenario's to say again.
     let a = load_file(&scenario).unwrap();
+    let clearance = a.phalanges.medial.pin.clearance_mm;
+    assert!(clearance > 0.0 && a.phalanges.medial.pin.offset_mm != [0.0; 2]);
+    let meshed = tmp.path().join("meshed.toml");
+    std::fs::write(
+        &meshed,
+        format!(
+            "extends = \"{}\"\nname = \"meshed\"\n\n[phalanges.medial]\nmesh = \"meshes/medial.stl\"\n\n[phalanges.medial.pin]\nclearance_mm = {clearance}\n",
+            root().join("scenarios/ci/ideal.toml").display()
+        ),
+    )
+    .unwrap();
     let b = load_file(&meshed).unwrap();
     assert!(
         b.phalanges
