@@ -15,6 +15,7 @@ mod gate;
 mod mesh;
 mod montecarlo;
 mod output;
+mod plan;
 mod reconstruct;
 mod recording;
 mod run;
@@ -84,11 +85,35 @@ enum Command {
         #[command(flatten)]
         recording: recording::RecordingArgs,
     },
-    /// Join the shards of a Monte-Carlo study (folders written with --shard) into one.
+    /// Join the shards of a Monte-Carlo study (folders written with --shard) into one: every
+    /// shard of one study, each once and whole, or a clear refusal naming the shard.
     Merge {
         /// Study folders.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// The study's plan.json (`digitus plan`): the shards must be its; for an adaptive
+        /// plan, say whether the results are stable and, if not, write the next wave.
+        #[arg(long)]
+        plan: Option<PathBuf>,
+    },
+    /// Plan a Monte-Carlo study for a scheduler: shard commands (shards.txt, for xargs -P),
+    /// a Slurm job array (slurm.sh), a GitHub Actions matrix (github-actions.yml) and the
+    /// merge (merge.sh), in DIR with plan.json.
+    Plan {
+        scenario: PathBuf,
+        #[arg(long)]
+        shards: u64,
+        /// Trials of a fixed-size study (default: `[montecarlo] trials`).
+        #[arg(long, conflicts_with = "adaptive")]
+        trials: Option<usize>,
+        /// Waves of `[montecarlo] batch` trials a shard until stable (JCGM 101 §7.9).
+        #[arg(long)]
+        adaptive: bool,
+        /// Worker threads of each shard.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
         #[arg(long)]
         out: PathBuf,
     },
@@ -246,7 +271,22 @@ pub fn main() -> ExitCode {
             out,
         } => mesh::run(&scenario, seed, &out),
         Command::Montecarlo(args) => montecarlo::run(args),
-        Command::Merge { dirs, out } => montecarlo::merge(&dirs, &out),
+        Command::Merge { dirs, out, plan } => montecarlo::merge(&dirs, &out, plan.as_deref()),
+        Command::Plan {
+            scenario,
+            shards,
+            trials,
+            adaptive,
+            threads,
+            out,
+        } => plan::run(plan::PlanArgs {
+            scenario: &scenario,
+            shards,
+            trials,
+            adaptive,
+            threads,
+            out: &out,
+        }),
         Command::Dataset {
             scenario,
             seed,

@@ -15,9 +15,9 @@ use serde::Serialize;
 use digitus::run::{ExternalReconstructor, Run};
 use digitus::scenario::Scenario;
 use digitus::study::{
-    JsonlSink, Shard, StudyError, StudyHeader, StudyMode, StudyPlan, StudySummary, TrialRecord,
-    TrialSink, grid_points, header_path, merge_records, read_header, read_records, records_jsonl,
-    summarize, trials_path,
+    JsonlSink, Shard, ShardFolder, StudyError, StudyHeader, StudyMode, StudyPlan, StudySummary,
+    TrialRecord, TrialSink, adaptive_check, grid_points, header_path, merge_shards, read_header,
+    read_records, records_jsonl, summarize, trials_path,
 };
 use digitus::{Phalanx, Source};
 
@@ -115,12 +115,12 @@ fn study(
     external: Option<&ExternalReconstructor>,
     recording: &RecordingArgs,
 ) -> Result<StudySummary, Failure> {
-    let header = StudyHeader {
-        scenario: s.clone(),
-        mode: plan.mode.clone(),
-        shard: plan.shard,
-        reconstructor: external.map(|e| e.argv.join(" ")),
-    };
+    let header = StudyHeader::new(
+        s.clone(),
+        plan.mode.clone(),
+        plan.shard,
+        external.map(|e| e.argv.join(" ")),
+    );
     let trials = trials_path(dir);
     if resume {
         let old = read_header(dir).map_err(study_error)?;
@@ -413,46 +413,92 @@ struct SensitivityPoint {
     error_deg: digitus::PerSource<digitus::PerPhalanx<Option<digitus::study::Distribution>>>,
 }
 
-/// `digitus merge DIR… --out DIR`: the shards' trials as one study.
-pub(crate) fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
+/// `digitus merge DIR… --out DIR [--plan PLAN]`: the shards' trials as one study, refused
+/// unless they are every shard of one study, each once and whole. With the plan of an adaptive
+/// study, says whether the results are stable, and if not writes the next wave into the plan's
+/// folder.
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, plan: Option<&Path>) -> Result<(), Failure> {
     let _lock = super::output::lock_folder(out).map_err(input)?;
-    let mut header: Option<StudyHeader> = None;
-    let mut shards = Vec::new();
+    let mut folders = Vec::with_capacity(dirs.len());
     for d in dirs {
-        let h = read_header(d).map_err(study_error)?;
-        if let Some(first) = &header
-            && !first.same_study(&h)
-        {
-            return Err(input(anyhow!(
-                "{}: a study of another scenario or mode than {}",
-                header_path(d).display(),
-                header_path(&dirs[0]).display()
-            )));
-        }
+        let header = read_header(d).map_err(study_error)?;
         let records = read_records(&trials_path(d)).map_err(study_error)?;
-        belong(&records, &h.scenario, &trials_path(d))?;
-        shards.push(records);
-        if header.is_none() {
-            header = Some(h);
-        }
+        belong(&records, &header.scenario, &trials_path(d))?;
+        folders.push(ShardFolder {
+            dir: d.clone(),
+            header,
+            records,
+        });
     }
-    let Some(mut header) = header else {
-        return Err(input(anyhow!("merge: expected at least one study folder")));
+    let plan = match plan {
+        Some(p) => Some((p, super::plan::read_plan(p)?)),
+        None => None,
     };
-    let records = merge_records(shards).map_err(study_error)?;
-    header.shard = None;
+    if let Some((p, plan)) = &plan
+        && let Some(f) = folders
+            .iter()
+            .find(|f| f.header.fingerprint != plan.fingerprint)
+    {
+        return Err(input(anyhow!(
+            "{}: fingerprint {}, where the plan {} runs study {} ({} trials): a shard of another study or wave",
+            f.dir.display(),
+            f.header.fingerprint,
+            p.display(),
+            plan.fingerprint,
+            plan.trials
+        )));
+    }
+    let merged = merge_shards(folders).map_err(study_error)?;
+    let (header, records) = (merged.header, merged.records);
     write_atomic(
         &header_path(out),
         &serde_json::to_vec_pretty(&header).map_err(other)?,
     )
     .map_err(other)?;
     write_atomic(&trials_path(out), records_jsonl(&records).as_bytes()).map_err(other)?;
-    let summary = summarize(&header.scenario, &records);
+    let mut summary = summarize(&header.scenario, &records);
+    let mut next = None;
+    if let Some((p, plan)) = &plan
+        && let Some(w) = &plan.adaptive
+    {
+        let complete = records.len() / w.batch * w.batch;
+        let mut report = adaptive_check(&records[..complete], w.batch, w.ndig);
+        if !report.stable {
+            match plan.next_wave(&header.scenario) {
+                Some(n) => next = Some((p.to_path_buf(), n)),
+                None => report.stopped_at_limit = true,
+            }
+        }
+        summary.adaptive = Some(report);
+    }
     write_atomic(
         &out.join("summary.json"),
         &serde_json::to_vec_pretty(&summary).map_err(other)?,
     )
     .map_err(other)?;
+    if let Some(report) = &summary.adaptive {
+        match &next {
+            _ if report.stable => outln!(
+                "stable to {} significant digits after {} trials",
+                report.ndig,
+                records.len()
+            ),
+            Some((p, n)) => {
+                super::plan::write_plan(n)?;
+                outln!(
+                    "not yet stable after {} trials: wave {} ({} trials) written to {}; run its shards, then merge again",
+                    records.len(),
+                    n.adaptive.as_ref().map_or(0, |w| w.wave),
+                    n.trials,
+                    p.display()
+                )
+            }
+            None => outln!(
+                "not stable after {} trials, the scenario's max_trials: the study stops here",
+                records.len()
+            ),
+        }
+    }
     outln!(
         "{}\nwrote {}",
         table(&summary),

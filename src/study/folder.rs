@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use super::driver::{Shard, StudyMode, TrialSink};
 use super::error::StudyError;
@@ -24,27 +25,127 @@ pub struct StudyHeader {
     pub shard: Option<Shard>,
     /// The external reconstructor's command line, if one replaced the built-in pipeline.
     pub reconstructor: Option<String>,
+    /// The digitus that ran it: another version may make other trials of the same seed.
+    #[serde(default)]
+    pub digitus_version: String,
+    /// The SHA-256 of the scenario's content and of each link mesh's triangles (which the
+    /// scenario names only by path), computed when the study began, with them in hand.
+    #[serde(default)]
+    pub scenario_digest: String,
+    /// What every shard of the study shares (see [`StudyHeader::new`]).
+    #[serde(default)]
+    pub fingerprint: String,
 }
 
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The SHA-256 of `s`'s content and of each of its link meshes' triangles.
+fn scenario_digest(s: &Scenario) -> String {
+    let mut h = Sha256::new();
+    h.update(serde_json::to_vec(s).expect("a scenario serialises"));
+    for p in crate::Phalanx::ALL {
+        if let Some(m) = s.phalanges[p]
+            .mesh
+            .as_ref()
+            .and_then(|m| m.triangles.as_ref())
+        {
+            h.update(p.to_string().as_bytes());
+            for c in m.vertices.iter().flatten() {
+                h.update(c.to_le_bytes());
+            }
+            for i in m.triangles.iter().flatten() {
+                h.update(i.to_le_bytes());
+            }
+        }
+    }
+    hex(&h.finalize())
+}
+
+/// This digitus's version, as study headers record it.
+pub const DIGITUS_VERSION: &str = env!("CARGO_PKG_VERSION");
+
 impl StudyHeader {
+    /// The header of a study of `scenario` (its meshes loaded) run by this digitus, with its
+    /// fingerprint: the first 16 hex digits of the SHA-256 of the scenario's digest (its whole
+    /// content, seed included, and each link mesh's triangles), the mode and size, the
+    /// reconstructor and the digitus version — what every shard of one study shares, whichever
+    /// shard it is.
+    pub fn new(
+        scenario: Scenario,
+        mode: StudyMode,
+        shard: Option<Shard>,
+        reconstructor: Option<String>,
+    ) -> StudyHeader {
+        let mut h = StudyHeader {
+            scenario,
+            mode,
+            shard,
+            reconstructor,
+            digitus_version: DIGITUS_VERSION.to_string(),
+            scenario_digest: String::new(),
+            fingerprint: String::new(),
+        };
+        h.scenario_digest = scenario_digest(&h.scenario);
+        h.fingerprint = h.compute_fingerprint();
+        h
+    }
+
     /// Whether a study with this header may go on from the records of `earlier`. A fixed-size
     /// study may be resumed with more (or fewer) trials: trial i is the same trial in both.
     pub fn resumes(&self, earlier: &StudyHeader) -> bool {
         match (&earlier.mode, &self.mode) {
             (StudyMode::Fixed { .. }, StudyMode::Fixed { .. }) => {
-                earlier.scenario == self.scenario
+                earlier.scenario_digest == self.scenario_digest
                     && earlier.shard == self.shard
                     && earlier.reconstructor == self.reconstructor
+                    && earlier.digitus_version == self.digitus_version
             }
-            _ => earlier == self,
+            _ => earlier.fingerprint == self.fingerprint && earlier.shard == self.shard,
         }
     }
 
-    /// Whether `other` is another shard of the same study.
+    /// Whether `other` is another shard of the same study: the same fingerprint, and the same
+    /// content (a header written by hand could carry any fingerprint).
     pub fn same_study(&self, other: &StudyHeader) -> bool {
-        self.scenario == other.scenario
-            && self.mode == other.mode
-            && self.reconstructor == other.reconstructor
+        self.fingerprint == other.fingerprint && self.differences(other).is_empty()
+    }
+
+    fn compute_fingerprint(&self) -> String {
+        #[derive(Serialize)]
+        struct Study<'a> {
+            scenario: &'a str,
+            mode: &'a StudyMode,
+            reconstructor: &'a Option<String>,
+            digitus_version: &'a str,
+        }
+        let bytes = serde_json::to_vec(&Study {
+            scenario: &self.scenario_digest,
+            mode: &self.mode,
+            reconstructor: &self.reconstructor,
+            digitus_version: &self.digitus_version,
+        })
+        .expect("a study header serialises");
+        hex(&Sha256::digest(&bytes)[..8])
+    }
+
+    /// Which of the fingerprint's parts differ from `other`'s, for a message.
+    pub fn differences(&self, other: &StudyHeader) -> Vec<&'static str> {
+        let mut d = Vec::new();
+        if self.scenario_digest != other.scenario_digest || self.scenario != other.scenario {
+            d.push("scenario");
+        }
+        if self.mode != other.mode {
+            d.push("trials or mode");
+        }
+        if self.reconstructor != other.reconstructor {
+            d.push("reconstructor");
+        }
+        if self.digitus_version != other.digitus_version {
+            d.push("digitus version");
+        }
+        d
     }
 }
 

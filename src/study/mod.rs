@@ -15,6 +15,8 @@ mod error;
 mod folder;
 mod gate;
 mod grid;
+mod plan;
+mod shards;
 mod summary;
 mod trial;
 
@@ -24,10 +26,12 @@ pub use distribution::{Distribution, distribution, quantile};
 pub use driver::{MemorySink, Shard, StudyMode, StudyOutcome, StudyPlan, TrialSink, drive_study};
 pub use error::StudyError;
 pub use folder::{
-    JsonlSink, StudyHeader, header_path, merge_records, read_header, read_records, records_jsonl,
-    trials_path,
+    DIGITUS_VERSION, JsonlSink, StudyHeader, header_path, merge_records, read_header, read_records,
+    records_jsonl, trials_path,
 };
 pub use gate::{GateResult, evaluate_gates, gates_need};
 pub use grid::{GridPoint, grid_points};
+pub use plan::{ClusterPlan, Waves, shell_quote};
+pub use shards::{MergedStudy, ShardFolder, merge_shards};
 pub use summary::{PoseStats, StudySummary, summarize};
 pub use trial::{TrialRecord, trial_seed};

@@ -26,6 +26,7 @@ mod recordings_match_the_report;
 mod results_do_not_depend_on_thread_count;
 mod run_writes_a_scored_report;
 mod scenarios_extend_a_base;
+mod studies_run_across_machines_as_on_one;
 mod studies_run_from_the_library;
 mod truth_is_deterministic;
 mod white_light_phalanx_axes_are_recovered;
