@@ -9,6 +9,7 @@ macro_rules! outln {
     };
 }
 
+mod budget;
 mod calibrate;
 mod dataset;
 mod gate;
@@ -98,6 +99,9 @@ enum Command {
         #[arg(long)]
         plan: Option<PathBuf>,
     },
+    /// The error budget: per source and phalanx, the error with every influence factor on,
+    /// off, each alone (common random numbers), each one's share; writes DIR/budget.json.
+    Budget(budget::BudgetArgs),
     /// Plan a Monte-Carlo study for a scheduler: shard commands (shards.txt, for xargs -P),
     /// a Slurm job array (slurm.sh), a GitHub Actions matrix (github-actions.yml) and the
     /// merge (merge.sh), in DIR with plan.json.
@@ -271,6 +275,7 @@ pub fn main() -> ExitCode {
             out,
         } => mesh::run(&scenario, seed, &out),
         Command::Montecarlo(args) => montecarlo::run(args),
+        Command::Budget(args) => budget::run(args),
         Command::Merge { dirs, out, plan } => montecarlo::merge(&dirs, &out, plan.as_deref()),
         Command::Plan {
             scenario,

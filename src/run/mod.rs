@@ -18,12 +18,14 @@
 //! ```
 
 mod acquire;
+mod budget;
 mod error;
 mod external;
 mod nominal;
 mod trial;
 
 pub use acquire::{Acquisitions, ScannerRun, acquire};
+pub use budget::{Influence, not_modelled};
 pub use error::RunError;
 pub use external::ExternalReconstructor;
 pub use nominal::{NominalTruth, nominal_truth, truth_deg};

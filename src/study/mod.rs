@@ -8,6 +8,7 @@
 //! on disk is `folder.rs`'s. This stage never prints.
 
 mod adaptive;
+mod budget;
 mod crlb;
 mod distribution;
 mod driver;
@@ -21,6 +22,7 @@ mod summary;
 mod trial;
 
 pub use adaptive::{AdaptiveQuantity, AdaptiveReport, adaptive_check};
+pub use budget::{ArmError, Budget, BudgetArms, Declared, PhalanxBudget, TermBudget, budget};
 pub use crlb::{CramerRao, CramerRaoPhalanx, cramer_rao};
 pub use distribution::{Distribution, distribution, quantile};
 pub use driver::{MemorySink, Shard, StudyMode, StudyOutcome, StudyPlan, TrialSink, drive_study};

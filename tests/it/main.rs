@@ -8,6 +8,7 @@ mod as_built_features_have_their_predicted_effect;
 mod calibration_recovers_a_known_finger;
 mod closed_stdout_ends_quietly;
 mod degenerate_poses_fail_alone;
+mod error_budget_attributes_errors_to_their_terms;
 mod external_estimates_are_scored_like_run;
 mod gates_report_pass_fail_and_bad_input;
 mod hostile_input_is_refused_cleanly;

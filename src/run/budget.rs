@@ -1,0 +1,207 @@
+//! The influence factors of the error budget, one registry: each a named term, what it
+//! perturbs, and how it is switched off in a scenario; the factors digitus does not model,
+//! declared with why. A term added later (instrument systematics, tendon friction) registers
+//! itself here and nowhere else. [`Run::budget`] runs the budget's arms (all on, all off, each
+//! alone, each left out: 2T + 2 studies for T terms) with common random numbers.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Run, RunError};
+use crate::Phalanx;
+use crate::scenario::{AsBuilt, PinFit, Scenario, Variation};
+use crate::study::{
+    Budget, BudgetArms, Declared, MemorySink, StudyMode, StudyPlan, StudySummary, budget,
+};
+
+/// One influence factor the budget can switch off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Influence {
+    /// The mechanism's run-to-run variation: pull-in (servo) error, friction spread, slack.
+    Repeatability,
+    /// The links as built: features, user meshes, pins off their axes and their clearance.
+    AsBuilt,
+    /// The laser's random errors: range noise, outliers, the arm's placement between runs.
+    LaserNoise,
+    /// The white light's random errors: range noise, outliers, the rig's placement.
+    WhiteLightNoise,
+    /// What the colour split has to clean: colour noise and background points.
+    Segmentation,
+    /// The inclinometer's own errors: noise, bias, misalignment.
+    InclinometerSensor,
+    /// The inclinometer's weight bending the finger it measures.
+    InclinometerLoading,
+}
+
+impl Influence {
+    pub const ALL: [Influence; 7] = [
+        Influence::Repeatability,
+        Influence::AsBuilt,
+        Influence::LaserNoise,
+        Influence::WhiteLightNoise,
+        Influence::Segmentation,
+        Influence::InclinometerSensor,
+        Influence::InclinometerLoading,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Influence::Repeatability => "repeatability",
+            Influence::AsBuilt => "as_built",
+            Influence::LaserNoise => "laser_noise",
+            Influence::WhiteLightNoise => "white_light_noise",
+            Influence::Segmentation => "segmentation",
+            Influence::InclinometerSensor => "inclinometer_sensor",
+            Influence::InclinometerLoading => "inclinometer_loading",
+        }
+    }
+
+    /// The term named `name`, if there is one.
+    pub fn parse(name: &str) -> Option<Influence> {
+        Influence::ALL.into_iter().find(|t| t.name() == name)
+    }
+
+    /// The scenario keys the term perturbs, as `budget` prints them.
+    pub fn perturbs(self) -> &'static str {
+        match self {
+            Influence::Repeatability => {
+                "[variation] servo_error_deg, friction_spread, tendon_slack_mm"
+            }
+            Influence::AsBuilt => "[phalanges.*] as_built, mesh, pin",
+            Influence::LaserNoise => {
+                "[instruments.laser] range_noise_mm, outlier_fraction, frame_jitter_*"
+            }
+            Influence::WhiteLightNoise => {
+                "[instruments.white_light] range_noise_mm, outlier_fraction, frame_jitter_*"
+            }
+            Influence::Segmentation => {
+                "[instruments.white_light] colour_noise, background_fraction"
+            }
+            Influence::InclinometerSensor => {
+                "[instruments.inclinometer] noise_deg, bias_deg, misalignment_deg"
+            }
+            Influence::InclinometerLoading => "[instruments.inclinometer] mass_g",
+        }
+    }
+
+    /// Switches the term off in `s`: every key it perturbs at its nominal value.
+    pub fn switch_off(self, s: &mut Scenario) {
+        match self {
+            Influence::Repeatability => {
+                let v = &mut s.variation;
+                *v = Variation {
+                    encoder_pulses_per_rev: v.encoder_pulses_per_rev,
+                    ..Variation::none()
+                };
+            }
+            Influence::AsBuilt => {
+                for p in Phalanx::ALL {
+                    let g = &mut s.phalanges[p];
+                    g.as_built = AsBuilt::default();
+                    g.mesh = None;
+                    g.pin = PinFit::default();
+                }
+            }
+            Influence::LaserNoise => {
+                let l = &mut s.instruments.laser;
+                l.range_noise_mm = 0.0;
+                l.outlier_fraction = 0.0;
+                l.frame_jitter_deg = 0.0;
+                l.frame_jitter_mm = 0.0;
+            }
+            Influence::WhiteLightNoise => {
+                let w = &mut s.instruments.white_light;
+                w.range_noise_mm = 0.0;
+                w.outlier_fraction = 0.0;
+                w.frame_jitter_deg = 0.0;
+                w.frame_jitter_mm = 0.0;
+            }
+            Influence::Segmentation => {
+                let w = &mut s.instruments.white_light;
+                w.colour_noise = 0.0;
+                w.background_fraction = 0.0;
+            }
+            Influence::InclinometerSensor => {
+                let c = &mut s.instruments.inclinometer;
+                c.noise_deg = 0.0;
+                c.bias_deg = 0.0;
+                c.misalignment_deg = 0.0;
+            }
+            Influence::InclinometerLoading => s.instruments.inclinometer.mass_g = 0.0,
+        }
+    }
+}
+
+/// The influence factors digitus does not model (yet), with why: the budget's declaration.
+pub fn not_modelled() -> Vec<Declared> {
+    [
+        (
+            "instrument systematics",
+            "scale, distortion, registration and range-bias errors of the scanners, an inclinometer's errors in g (issue 19): not modelled; the scanners see white noise only",
+        ),
+        (
+            "tendon friction and hysteresis",
+            "channel friction, load-dependent pin friction, an elastic tendon (issue 21): not modelled; the pin friction is constant",
+        ),
+        (
+            "temperature",
+            "thermal expansion of the links and drift of the instruments: not modelled",
+        ),
+        (
+            "the operator",
+            "where the operator crops each laser cloud (a fixed band at each hinge) and places the instruments: fixed by the scenario",
+        ),
+    ]
+    .into_iter()
+    .map(|(f, w)| Declared {
+        factor: f.into(),
+        why: w.into(),
+    })
+    .collect()
+}
+
+/// `s` with every term of `off` switched off.
+fn with_off(s: &Scenario, off: &[Influence]) -> Scenario {
+    let mut s = s.clone();
+    for t in off {
+        t.switch_off(&mut s);
+    }
+    s
+}
+
+impl Run<'_> {
+    /// The error budget of `terms` (in the registry's order, each once) over `trials` trials
+    /// an arm, on the current rayon pool: 2T + 2 studies, trial i of each seeded from this
+    /// run's seed and i alone.
+    pub fn budget(&self, terms: &[Influence], trials: usize) -> Result<Budget, RunError> {
+        let mut terms = terms.to_vec();
+        terms.sort();
+        terms.dedup();
+        let study = |s: &Scenario| -> Result<StudySummary, RunError> {
+            let plan = StudyPlan {
+                mode: StudyMode::Fixed { trials },
+                shard: None,
+            };
+            let mut run = Run::new(s).seed(self.seed);
+            if let Some(r) = self.reconstructor {
+                run = run.reconstructor(r);
+            }
+            run.study(&plan, Vec::new(), &MemorySink::new())
+        };
+        let all_on = study(self.scenario)?;
+        let all_off = study(&with_off(self.scenario, &terms))?;
+        let mut per_term = Vec::with_capacity(terms.len());
+        for t in &terms {
+            let others: Vec<Influence> = terms.iter().copied().filter(|u| u != t).collect();
+            let alone = study(&with_off(self.scenario, &others))?;
+            let without = study(&with_off(self.scenario, &[*t]))?;
+            per_term.push((t.name().to_string(), alone, without));
+        }
+        let arms = BudgetArms {
+            all_on: &all_on,
+            all_off: &all_off,
+            terms: per_term.iter().map(|(n, a, w)| (n.clone(), a, w)).collect(),
+        };
+        Ok(budget(&arms, trials, not_modelled()))
+    }
+}
