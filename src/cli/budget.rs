@@ -1,4 +1,4 @@
-//! `digitus budget SCENARIO [--trials N] [--terms a,b,…] [--threads N] [--out DIR]`: where each
+//! `digitus budget SCENARIO [--trials N] [--terms a,b,…] [--threads N] [--shard K/N] [--resume] [--out DIR]`: where each
 //! degree of error comes from — the influence factors' arms as Monte-Carlo studies with common
 //! random numbers — as `DIR/budget.json` and a table.
 
@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use anyhow::anyhow;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
 
-use digitus::run::{Influence, Run};
-use digitus::study::Budget;
+use digitus::run::{Influence, budget_arms, budget_of, budget_terms};
+use digitus::study::{Budget, BudgetStudy, Shard, StudyMode, StudyPlan};
 use digitus::{Phalanx, Source};
 
 use super::{Failure, write_atomic};
@@ -27,6 +27,13 @@ pub(crate) struct BudgetArgs {
     /// Worker threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Run only shard K of N of every arm (trials with index ≡ K − 1 mod N); join the shards
+    /// with `digitus merge`.
+    #[arg(long, value_parser = super::montecarlo::parse_shard)]
+    shard: Option<Shard>,
+    /// Continue the budget in --out from its arms' trials.jsonl.
+    #[arg(long)]
+    resume: bool,
     /// Output folder (default: out/<scenario name>/budget/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -66,14 +73,119 @@ pub(crate) fn run(a: BudgetArgs) -> Result<(), Failure> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .map_err(|e| Failure::Other(e.into()))?;
-    let budget = pool
-        .install(|| Run::new(&s).budget(&terms, a.trials))
-        .map_err(|e| Failure::Other(e.into()))?;
-    let json = serde_json::to_vec_pretty(&budget).map_err(|e| Failure::Other(e.into()))?;
+    let terms = budget_terms(&terms);
+    let plan = StudyPlan {
+        mode: StudyMode::Fixed { trials: a.trials },
+        shard: a.shard,
+    };
+    let arms = budget_arms(&s, &terms);
+    let header = BudgetStudy {
+        terms: terms.iter().map(|t| t.name().to_string()).collect(),
+        trials_per_arm: a.trials,
+        shard: a.shard,
+        arms: arms.iter().map(|(n, _)| n.clone()).collect(),
+    };
+    let json = serde_json::to_vec_pretty(&header).map_err(|e| Failure::Other(e.into()))?;
+    write_atomic(&dir.join(STUDY), &json).map_err(Failure::Other)?;
+    let quiet = super::recording::RecordingArgs {
+        spawn: false,
+        connect: None,
+        no_rrd: true,
+    };
+    let mut studies = Vec::with_capacity(arms.len());
+    for (name, arm) in &arms {
+        let arm_dir = dir.join("arms").join(name);
+        studies.push(
+            pool.install(|| {
+                super::montecarlo::study(arm, &arm_dir, &plan, a.resume, None, &quiet)
+            })?,
+        );
+    }
+    if let Some(Shard(k, n)) = a.shard {
+        outln!(
+            "shard {k}/{n} of the budget ({} arms of {} trials) in {}; join the shards with `digitus merge`",
+            arms.len(),
+            a.trials,
+            dir.display()
+        );
+        return Ok(());
+    }
+    write_budget(&budget_of(&terms, &studies, a.trials), &dir)
+}
+
+/// The folder's `budget-study.json`.
+pub(crate) const STUDY: &str = "budget-study.json";
+
+/// Writes `DIR/budget.json` and prints the table.
+pub(crate) fn write_budget(budget: &Budget, dir: &std::path::Path) -> Result<(), Failure> {
+    let json = serde_json::to_vec_pretty(budget).map_err(|e| Failure::Other(e.into()))?;
     let file = dir.join("budget.json");
     write_atomic(&file, &json).map_err(Failure::Other)?;
-    outln!("{}\nwrote {}", table(&budget), file.display());
+    outln!("{}\nwrote {}", table(budget), file.display());
     Ok(())
+}
+
+/// `digitus merge` of budget folders: each arm's shards merged as a study's are (refused
+/// unless every shard, once and whole), then the budget of the merged arms.
+pub(crate) fn merge(dirs: &[PathBuf], out: &std::path::Path) -> Result<(), Failure> {
+    let mut header: Option<BudgetStudy> = None;
+    for d in dirs {
+        let p = d.join(STUDY);
+        let bytes = digitus::input::read(&p, digitus::input::DOCUMENT)
+            .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", p.display())))?;
+        let h: BudgetStudy = serde_json::from_slice(&bytes).map_err(|e| {
+            Failure::Input(anyhow!(
+                "{}: expected a digitus budget header: {e}",
+                p.display()
+            ))
+        })?;
+        if let Some(first) = &header
+            && (first.terms != h.terms || first.trials_per_arm != h.trials_per_arm)
+        {
+            return Err(Failure::Input(anyhow!(
+                "{}: a shard of another budget (terms {:?}, {} trials an arm) than {} ({:?}, {})",
+                p.display(),
+                h.terms,
+                h.trials_per_arm,
+                dirs[0].join(STUDY).display(),
+                first.terms,
+                first.trials_per_arm
+            )));
+        }
+        header.get_or_insert(h);
+    }
+    let Some(header) = header else {
+        return Err(Failure::Input(anyhow!(
+            "merge: expected at least one folder"
+        )));
+    };
+    let terms: Vec<Influence> = header
+        .terms
+        .iter()
+        .map(|n| {
+            Influence::parse(n).ok_or_else(|| {
+                Failure::Input(anyhow!(
+                    "{}: no influence factor `{n}`",
+                    dirs[0].join(STUDY).display()
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut studies = Vec::with_capacity(header.arms.len());
+    for arm in &header.arms {
+        let arm_dirs: Vec<PathBuf> = dirs.iter().map(|d| d.join("arms").join(arm)).collect();
+        studies.push(super::montecarlo::merge_study(
+            &arm_dirs,
+            &out.join("arms").join(arm),
+        )?);
+    }
+    let whole = BudgetStudy {
+        shard: None,
+        ..header.clone()
+    };
+    let json = serde_json::to_vec_pretty(&whole).map_err(|e| Failure::Other(e.into()))?;
+    write_atomic(&out.join(STUDY), &json).map_err(Failure::Other)?;
+    write_budget(&budget_of(&terms, &studies, header.trials_per_arm), out)
 }
 
 fn table(b: &Budget) -> String {

@@ -118,6 +118,10 @@ enum Command {
         /// Worker threads of each shard.
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// Plan an error budget (`digitus budget`) of these terms, comma-separated (every
+        /// term if none is given), instead of a study: --trials is then each arm's.
+        #[arg(long, value_delimiter = ',', num_args = 0..)]
+        budget: Option<Vec<String>>,
         #[arg(long)]
         out: PathBuf,
     },
@@ -283,6 +287,7 @@ pub fn main() -> ExitCode {
             trials,
             adaptive,
             threads,
+            budget,
             out,
         } => plan::run(plan::PlanArgs {
             scenario: &scenario,
@@ -290,6 +295,7 @@ pub fn main() -> ExitCode {
             trials,
             adaptive,
             threads,
+            budget,
             out: &out,
         }),
         Command::Dataset {

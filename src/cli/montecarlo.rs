@@ -55,7 +55,7 @@ pub(crate) struct MonteCarloArgs {
     recording: RecordingArgs,
 }
 
-fn parse_shard(s: &str) -> Result<Shard, String> {
+pub(crate) fn parse_shard(s: &str) -> Result<Shard, String> {
     let (k, n) = s
         .split_once('/')
         .ok_or_else(|| format!("expected K/N (for example 1/2), found `{s}`"))?;
@@ -107,7 +107,7 @@ impl TrialSink for FolderSink<'_> {
 }
 
 /// One study in `dir`.
-fn study(
+pub(crate) fn study(
     s: &Scenario,
     dir: &Path,
     plan: &StudyPlan,
@@ -413,12 +413,8 @@ struct SensitivityPoint {
     error_deg: digitus::PerSource<digitus::PerPhalanx<Option<digitus::study::Distribution>>>,
 }
 
-/// `digitus merge DIR… --out DIR [--plan PLAN]`: the shards' trials as one study, refused
-/// unless they are every shard of one study, each once and whole. With the plan of an adaptive
-/// study, says whether the results are stable, and if not writes the next wave into the plan's
-/// folder.
-pub(crate) fn merge(dirs: &[PathBuf], out: &Path, plan: Option<&Path>) -> Result<(), Failure> {
-    let _lock = super::output::lock_folder(out).map_err(input)?;
+/// The study folders `dirs`, each read and its records checked.
+fn read_folders(dirs: &[PathBuf]) -> Result<Vec<ShardFolder>, Failure> {
     let mut folders = Vec::with_capacity(dirs.len());
     for d in dirs {
         let header = read_header(d).map_err(study_error)?;
@@ -430,6 +426,44 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, plan: Option<&Path>) -> Result
             records,
         });
     }
+    Ok(folders)
+}
+
+/// The shards `dirs` of one study merged into `out` (study.json, trials.jsonl, summary.json),
+/// or refused: its summary.
+pub(crate) fn merge_study(dirs: &[PathBuf], out: &Path) -> Result<StudySummary, Failure> {
+    let merged = merge_shards(read_folders(dirs)?).map_err(study_error)?;
+    let (header, records) = (merged.header, merged.records);
+    write_atomic(
+        &header_path(out),
+        &serde_json::to_vec_pretty(&header).map_err(other)?,
+    )
+    .map_err(other)?;
+    write_atomic(&trials_path(out), records_jsonl(&records).as_bytes()).map_err(other)?;
+    let summary = summarize(&header.scenario, &records);
+    write_atomic(
+        &out.join("summary.json"),
+        &serde_json::to_vec_pretty(&summary).map_err(other)?,
+    )
+    .map_err(other)?;
+    Ok(summary)
+}
+
+/// `digitus merge DIR… --out DIR [--plan PLAN]`: the shards' trials as one study, refused
+/// unless they are every shard of one study, each once and whole. With the plan of an adaptive
+/// study, says whether the results are stable, and if not writes the next wave into the plan's
+/// folder.
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, plan: Option<&Path>) -> Result<(), Failure> {
+    let _lock = super::output::lock_folder(out).map_err(input)?;
+    if dirs.iter().any(|d| d.join(super::budget::STUDY).exists()) {
+        if plan.is_some() {
+            return Err(input(anyhow!(
+                "--plan: a budget's shards are merged without a plan"
+            )));
+        }
+        return super::budget::merge(dirs, out);
+    }
+    let folders = read_folders(dirs)?;
     let plan = match plan {
         Some(p) => Some((p, super::plan::read_plan(p)?)),
         None => None,

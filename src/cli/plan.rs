@@ -21,6 +21,8 @@ pub(crate) struct PlanArgs<'a> {
     pub trials: Option<usize>,
     pub adaptive: bool,
     pub threads: usize,
+    /// Plan an error budget of these terms (every one if empty) instead of a study.
+    pub budget: Option<Vec<String>>,
     pub out: &'a Path,
 }
 
@@ -34,6 +36,11 @@ pub(crate) fn run(a: PlanArgs) -> Result<(), Failure> {
         )));
     }
     super::check_threads(Some(a.threads))?;
+    if a.adaptive && a.budget.is_some() {
+        return Err(Failure::Input(anyhow!(
+            "--budget needs a fixed number of trials an arm, not --adaptive"
+        )));
+    }
     let plan = if a.adaptive {
         ClusterPlan::adaptive(&s, a.scenario, a.out, a.shards, a.threads)
     } else {
@@ -50,7 +57,27 @@ pub(crate) fn run(a: PlanArgs) -> Result<(), Failure> {
                 a.shards
             )));
         }
-        ClusterPlan::fixed(&s, a.scenario, a.out, a.shards, trials, a.threads)
+        match a.budget {
+            Some(names) => {
+                let names = if names.is_empty() {
+                    digitus::run::Influence::ALL
+                        .iter()
+                        .map(|t| t.name().to_string())
+                        .collect()
+                } else {
+                    for n in &names {
+                        if digitus::run::Influence::parse(n).is_none() {
+                            return Err(Failure::Input(anyhow!(
+                                "--budget: no influence factor `{n}`"
+                            )));
+                        }
+                    }
+                    names
+                };
+                ClusterPlan::budget(&s, a.scenario, a.out, a.shards, trials, a.threads, names)
+            }
+            None => ClusterPlan::fixed(&s, a.scenario, a.out, a.shards, trials, a.threads),
+        }
     };
     write_plan(&plan)?;
     outln!(

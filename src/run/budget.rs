@@ -169,39 +169,67 @@ fn with_off(s: &Scenario, off: &[Influence]) -> Scenario {
     s
 }
 
+/// `terms` in the registry's order, each once.
+pub fn budget_terms(terms: &[Influence]) -> Vec<Influence> {
+    let mut terms = terms.to_vec();
+    terms.sort();
+    terms.dedup();
+    terms
+}
+
+/// The budget's arms, each a name (its study folder's) and its scenario, in the order
+/// [`budget_of`] reads their studies: `all_on`, `all_off`, then per term `<term>_alone` and
+/// `<term>_without`. `terms` as [`budget_terms`] gives them.
+pub fn budget_arms(s: &Scenario, terms: &[Influence]) -> Vec<(String, Scenario)> {
+    let mut arms = vec![
+        ("all_on".to_string(), s.clone()),
+        ("all_off".to_string(), with_off(s, terms)),
+    ];
+    for t in terms {
+        let others: Vec<Influence> = terms.iter().copied().filter(|u| u != t).collect();
+        arms.push((format!("{}_alone", t.name()), with_off(s, &others)));
+        arms.push((format!("{}_without", t.name()), with_off(s, &[*t])));
+    }
+    arms
+}
+
+/// The budget of `terms` from its arms' studies, in [`budget_arms`]'s order.
+pub fn budget_of(terms: &[Influence], studies: &[StudySummary], trials: usize) -> Budget {
+    let arms = BudgetArms {
+        all_on: &studies[0],
+        all_off: &studies[1],
+        terms: terms
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                (
+                    t.name().to_string(),
+                    &studies[2 + 2 * k],
+                    &studies[3 + 2 * k],
+                )
+            })
+            .collect(),
+    };
+    budget(&arms, trials, not_modelled())
+}
+
 impl Run<'_> {
-    /// The error budget of `terms` (in the registry's order, each once) over `trials` trials
-    /// an arm, on the current rayon pool: 2T + 2 studies, trial i of each seeded from this
-    /// run's seed and i alone.
+    /// The error budget of `terms` over `trials` trials an arm, on the current rayon pool:
+    /// 2T + 2 studies, trial i of each seeded from this run's seed and i alone.
     pub fn budget(&self, terms: &[Influence], trials: usize) -> Result<Budget, RunError> {
-        let mut terms = terms.to_vec();
-        terms.sort();
-        terms.dedup();
-        let study = |s: &Scenario| -> Result<StudySummary, RunError> {
-            let plan = StudyPlan {
-                mode: StudyMode::Fixed { trials },
-                shard: None,
-            };
-            let mut run = Run::new(s).seed(self.seed);
+        let terms = budget_terms(terms);
+        let plan = StudyPlan {
+            mode: StudyMode::Fixed { trials },
+            shard: None,
+        };
+        let mut studies = Vec::new();
+        for (_, arm) in budget_arms(self.scenario, &terms) {
+            let mut run = Run::new(&arm).seed(self.seed);
             if let Some(r) = self.reconstructor {
                 run = run.reconstructor(r);
             }
-            run.study(&plan, Vec::new(), &MemorySink::new())
-        };
-        let all_on = study(self.scenario)?;
-        let all_off = study(&with_off(self.scenario, &terms))?;
-        let mut per_term = Vec::with_capacity(terms.len());
-        for t in &terms {
-            let others: Vec<Influence> = terms.iter().copied().filter(|u| u != t).collect();
-            let alone = study(&with_off(self.scenario, &others))?;
-            let without = study(&with_off(self.scenario, &[*t]))?;
-            per_term.push((t.name().to_string(), alone, without));
+            studies.push(run.study(&plan, Vec::new(), &MemorySink::new())?);
         }
-        let arms = BudgetArms {
-            all_on: &all_on,
-            all_off: &all_off,
-            terms: per_term.iter().map(|(n, a, w)| (n.clone(), a, w)).collect(),
-        };
-        Ok(budget(&arms, trials, not_modelled()))
+        Ok(budget_of(&terms, &studies, trials))
     }
 }

@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::distribution::Distribution;
+use super::driver::Shard;
 use super::summary::StudySummary;
 use crate::{PerPhalanx, PerSource};
 
@@ -84,6 +85,18 @@ pub struct Budget {
     pub error_deg: PerSource<PerPhalanx<Option<PhalanxBudget>>>,
     /// Every influence factor the registry declares and does not model.
     pub not_modelled: Vec<Declared>,
+}
+
+/// `budget-study.json`: a budget's folder (whole, or one shard of it), its arms' studies in
+/// `arms/<arm>/`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetStudy {
+    pub terms: Vec<String>,
+    pub trials_per_arm: usize,
+    pub shard: Option<Shard>,
+    /// The arms, in the order the budget reads them.
+    pub arms: Vec<String>,
 }
 
 /// The studies of one budget's arms.

@@ -22,7 +22,9 @@ mod summary;
 mod trial;
 
 pub use adaptive::{AdaptiveQuantity, AdaptiveReport, adaptive_check};
-pub use budget::{ArmError, Budget, BudgetArms, Declared, PhalanxBudget, TermBudget, budget};
+pub use budget::{
+    ArmError, Budget, BudgetArms, BudgetStudy, Declared, PhalanxBudget, TermBudget, budget,
+};
 pub use crlb::{CramerRao, CramerRaoPhalanx, cramer_rao};
 pub use distribution::{Distribution, distribution, quantile};
 pub use driver::{MemorySink, Shard, StudyMode, StudyOutcome, StudyPlan, TrialSink, drive_study};

@@ -48,6 +48,10 @@ pub struct ClusterPlan {
     /// The fingerprint every shard's `study.json` will carry.
     pub fingerprint: String,
     pub adaptive: Option<Waves>,
+    /// An error budget's terms, for a plan of `digitus budget` shards (every arm, the same
+    /// trials): `trials` is then an arm's.
+    #[serde(default)]
+    pub budget: Option<Vec<String>>,
 }
 
 /// `s` quoted for a POSIX shell where it needs to be.
@@ -80,6 +84,23 @@ impl ClusterPlan {
             threads,
             fingerprint: fingerprint(s, trials),
             adaptive: None,
+            budget: None,
+        }
+    }
+
+    /// An error budget of `terms` over `trials` trials an arm, every arm in `shards` shards.
+    pub fn budget(
+        s: &Scenario,
+        scenario: &Path,
+        dir: &Path,
+        shards: u64,
+        trials: usize,
+        threads: usize,
+        terms: Vec<String>,
+    ) -> ClusterPlan {
+        ClusterPlan {
+            budget: Some(terms),
+            ..ClusterPlan::fixed(s, scenario, dir, shards, trials, threads)
         }
     }
 
@@ -140,8 +161,15 @@ impl ClusterPlan {
     /// Shard `k`'s command line, `digitus` first; `shard` is how the command names the shard
     /// (its number, or a scheduler's variable).
     fn command(&self, k: &str, dir: &str) -> String {
+        let (what, extra) = match &self.budget {
+            Some(terms) => (
+                "budget",
+                format!(" --terms {}", shell_quote(&terms.join(","))),
+            ),
+            None => ("montecarlo", " --no-rrd".to_string()),
+        };
         let mut c = format!(
-            "digitus montecarlo {} --trials {} --shard {k}/{} --threads {} --no-rrd --out {dir}",
+            "digitus {what} {}{extra} --trials {} --shard {k}/{} --threads {} --out {dir}",
             shell_quote(&self.scenario.to_string_lossy()),
             self.trials,
             self.shards,

@@ -362,3 +362,53 @@ fn an_adaptive_plan_runs_in_waves_that_resume_the_last_ones_shards() {
     let report = summary.adaptive.expect("the adaptive report");
     assert!(!report.stable && report.stopped_at_limit && report.batches == 4);
 }
+
+#[test]
+fn a_budget_in_four_shards_through_xargs_merges_to_the_unsharded_budget() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("plan");
+    plan(
+        &dir,
+        &[
+            "--shards",
+            "4",
+            "--trials",
+            "4",
+            "--budget",
+            "as_built,laser_noise",
+        ],
+    );
+    let commands = std::fs::read_to_string(dir.join("shards.txt")).unwrap();
+    assert!(
+        commands.lines().all(|l| l.starts_with("digitus budget ")),
+        "{commands}"
+    );
+    run_shards(&dir);
+    let whole = tmp.path().join("whole");
+    succeeds(digitus([
+        "budget".as_ref(),
+        "scenarios/ci/quick.toml".as_ref(),
+        "--trials".as_ref(),
+        "4".as_ref(),
+        "--terms".as_ref(),
+        "as_built,laser_noise".as_ref(),
+        "--threads".as_ref(),
+        "2".as_ref(),
+        "--out".as_ref(),
+        whole.as_os_str(),
+    ]));
+    let reference = std::fs::read(whole.join("budget.json")).unwrap();
+    let out = tmp.path().join("merged");
+    let dirs: Vec<PathBuf> = [2u64, 4, 1, 3].iter().map(|k| shard(&dir, *k, 4)).collect();
+    succeeds(merge(&dirs, &out, &[]));
+    assert!(
+        std::fs::read(out.join("budget.json")).unwrap() == reference,
+        "the merged budget.json differs from the unsharded budget's"
+    );
+    // A shard missing from a budget is named as from a study, arm by arm.
+    fails_with(
+        &merge(&dirs[..3], &tmp.path().join("short"), &[]),
+        2,
+        &["shard 3 of 4 missing"],
+    );
+}
