@@ -101,6 +101,11 @@ pub(crate) fn dataset(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), 
         inclinometer_joint_deg: acquired
             .inclinometer
             .as_ref()
+            .map(|r| truth_deg(&r.unloaded))
+            .into_array(),
+        inclinometer_loaded_joint_deg: acquired
+            .inclinometer
+            .as_ref()
             .map(|r| truth_deg(&r.sweep))
             .into_array(),
         nominal_joint_deg: nominal.joint_deg(),

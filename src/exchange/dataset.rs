@@ -85,8 +85,11 @@ pub struct DatasetTruth {
     pub motor_deg: Vec<f64>,
     pub laser_joint_deg: Vec<[f64; 3]>,
     pub white_light_joint_deg: Vec<[f64; 3]>,
-    /// Each inclinometer mounting's own sweep (proximal, medial, distal mounting).
+    /// Each inclinometer mounting's own run without the sensor's mass (proximal, medial,
+    /// distal mounting): what its readings are scored against.
     pub inclinometer_joint_deg: [Vec<[f64; 3]>; 3],
+    /// The same runs with the sensor's mass on the phalanx: the finger as it was read.
+    pub inclinometer_loaded_joint_deg: [Vec<[f64; 3]>; 3],
     /// The nominal finger (no run-to-run variation), proximal relative to the first pose.
     pub nominal_joint_deg: Vec<[f64; 3]>,
 }
@@ -126,6 +129,9 @@ impl DatasetTruth {
         ];
         for (p, v) in Phalanx::ALL.iter().zip(&t.inclinometer_joint_deg) {
             lists.push((format!("inclinometer_joint_deg ({p} mounting)"), v));
+        }
+        for (p, v) in Phalanx::ALL.iter().zip(&t.inclinometer_loaded_joint_deg) {
+            lists.push((format!("inclinometer_loaded_joint_deg ({p} mounting)"), v));
         }
         for (key, rows) in lists {
             if rows.len() != n {
@@ -633,6 +639,7 @@ mod tests {
             laser_joint_deg: vec![[0.0; 3]; n],
             white_light_joint_deg: vec![[0.0; 3]; n],
             inclinometer_joint_deg: std::array::from_fn(|_| vec![[0.0; 3]; n]),
+            inclinometer_loaded_joint_deg: std::array::from_fn(|_| vec![[0.0; 3]; n]),
             nominal_joint_deg: vec![[0.0; 3]; n],
         };
         let mut v = serde_json::to_value(&truth).unwrap();

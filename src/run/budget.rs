@@ -17,7 +17,8 @@ use crate::study::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Influence {
-    /// The mechanism's run-to-run variation: pull-in (servo) error, friction spread, slack.
+    /// The mechanism's run-to-run variation: pull-in (servo) error and the encoder's
+    /// quantisation, friction spread, slack.
     Repeatability,
     /// The links as built: features, user meshes, pins off their axes and their clearance.
     AsBuilt,
@@ -27,9 +28,11 @@ pub enum Influence {
     WhiteLightNoise,
     /// What the colour split has to clean: colour noise and background points.
     Segmentation,
-    /// The inclinometer's own errors: noise, bias, misalignment.
+    /// The inclinometer's own errors: noise, bias, misalignment, the mountings' offsets,
+    /// the reading's resolution.
     InclinometerSensor,
-    /// The inclinometer's weight bending the finger it measures.
+    /// The inclinometer's weight bending the finger it measures (its readings are scored
+    /// against the finger without it).
     InclinometerLoading,
 }
 
@@ -65,7 +68,7 @@ impl Influence {
     pub fn perturbs(self) -> &'static str {
         match self {
             Influence::Repeatability => {
-                "[variation] servo_error_deg, friction_spread, tendon_slack_mm"
+                "[variation] servo_error_deg, friction_spread, tendon_slack_mm, encoder_pulses_per_rev"
             }
             Influence::AsBuilt => "[phalanges.*] as_built, mesh, pin",
             Influence::LaserNoise => {
@@ -78,7 +81,7 @@ impl Influence {
                 "[instruments.white_light] colour_noise, background_fraction"
             }
             Influence::InclinometerSensor => {
-                "[instruments.inclinometer] noise_deg, bias_deg, misalignment_deg"
+                "[instruments.inclinometer] noise_deg, bias_deg, misalignment_deg, mounting_offset_deg, resolution_deg"
             }
             Influence::InclinometerLoading => "[instruments.inclinometer] mass_g",
         }
@@ -87,13 +90,9 @@ impl Influence {
     /// Switches the term off in `s`: every key it perturbs at its nominal value.
     pub fn switch_off(self, s: &mut Scenario) {
         match self {
-            Influence::Repeatability => {
-                let v = &mut s.variation;
-                *v = Variation {
-                    encoder_pulses_per_rev: v.encoder_pulses_per_rev,
-                    ..Variation::none()
-                };
-            }
+            // The encoder's quantisation too: where in a count the shaft stops is drawn per
+            // pose and run.
+            Influence::Repeatability => s.variation = Variation::none(),
             Influence::AsBuilt => {
                 for p in Phalanx::ALL {
                     let g = &mut s.phalanges[p];
@@ -126,6 +125,8 @@ impl Influence {
                 c.noise_deg = 0.0;
                 c.bias_deg = 0.0;
                 c.misalignment_deg = 0.0;
+                c.mounting_offset_deg = crate::PerPhalanx::default();
+                c.resolution_deg = 0.0;
             }
             Influence::InclinometerLoading => s.instruments.inclinometer.mass_g = 0.0,
         }

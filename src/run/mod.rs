@@ -155,7 +155,8 @@ impl<'a> Run<'a> {
                 external_scanner(s, &a.white_light, Scanner::WhiteLight, ext)?,
             ),
         };
-        let mount_truth = a.inclinometer.as_ref().map(|r| truth_deg(&r.sweep));
+        // Scored against the finger without the sensor's mass: its loading is its error.
+        let mount_truth = a.inclinometer.as_ref().map(|r| truth_deg(&r.unloaded));
         let inclinometer = inclinometer_sweep(
             a.inclinometer.as_ref().map(|r| r.readings_deg.as_slice()),
             mount_truth.as_ref().map(Vec::as_slice),

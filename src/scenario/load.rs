@@ -733,6 +733,14 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     ] {
         nonneg(k, v);
     }
+    for (p, v) in c.mounting_offset_deg.iter() {
+        if !(v.is_finite() && v.abs() <= 90.0) {
+            faults.push((
+                format!("instruments.inclinometer.mounting_offset_deg.{p}"),
+                format!("expected an angle in [-90, 90], found {v}"),
+            ));
+        }
+    }
     for (k, v) in [
         ("laser.outlier_fraction", l.outlier_fraction),
         ("white_light.outlier_fraction", w.outlier_fraction),

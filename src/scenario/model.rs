@@ -593,6 +593,9 @@ pub struct Inclinometer {
     pub bias_deg: f64,
     /// Misalignment of one mounting on the phalanx, 1σ.
     pub misalignment_deg: f64,
+    /// A fixed offset of each mounting's reading (the seat of the sensor's base on that
+    /// phalanx), added to every reading on it; none by default.
+    pub mounting_offset_deg: crate::PerPhalanx<f64>,
     /// Resolution of the reading.
     pub resolution_deg: f64,
 }
@@ -605,6 +608,7 @@ impl Default for Inclinometer {
             noise_deg: 0.05,
             bias_deg: 0.06,
             misalignment_deg: 0.3,
+            mounting_offset_deg: crate::PerPhalanx::default(),
             resolution_deg: 0.01,
         }
     }

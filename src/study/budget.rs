@@ -82,7 +82,10 @@ pub struct Budget {
     pub trials_per_arm: usize,
     /// The terms budgeted, in the registry's order.
     pub terms: Vec<String>,
+    /// Pooled over every pose and trial.
     pub error_deg: PerSource<PerPhalanx<Option<PhalanxBudget>>>,
+    /// Pose by pose: the errors change along the sweep.
+    pub poses: Vec<PoseBudget>,
     /// Every influence factor the registry declares and does not model.
     pub not_modelled: Vec<Declared>,
 }
@@ -107,42 +110,74 @@ pub struct BudgetArms<'a> {
     pub terms: Vec<(String, &'a StudySummary, &'a StudySummary)>,
 }
 
-/// The budget of `arms`.
+/// One pose's budget.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PoseBudget {
+    pub motor_deg: f64,
+    pub error_deg: PerSource<PerPhalanx<Option<PhalanxBudget>>>,
+}
+
+/// The budget of one source and phalanx from each arm's distribution (`pick`), None where an
+/// arm has none.
+fn phalanx_budget(
+    arms: &BudgetArms,
+    pick: impl Fn(&StudySummary) -> Option<ArmError>,
+) -> Option<PhalanxBudget> {
+    let all_on = pick(arms.all_on)?;
+    let all_off = pick(arms.all_off)?;
+    let floor = all_off.mean_square();
+    let above = all_on.mean_square() - floor;
+    let mut terms = Vec::with_capacity(arms.terms.len());
+    let mut sum = 0.0;
+    for (name, alone, without) in &arms.terms {
+        let (alone, without) = (pick(alone)?, pick(without)?);
+        let own = alone.mean_square() - floor;
+        sum += own;
+        terms.push(TermBudget {
+            term: name.clone(),
+            share: if above > 0.0 { own / above } else { 0.0 },
+            alone,
+            without,
+        });
+    }
+    Some(PhalanxBudget {
+        interaction_deg2: above - sum,
+        all_on,
+        all_off,
+        terms,
+    })
+}
+
+/// The budget of `arms`: pooled over the sweep, and pose by pose.
 pub fn budget(arms: &BudgetArms, trials_per_arm: usize, not_modelled: Vec<Declared>) -> Budget {
     let error_deg = PerSource::from_fn(|src| {
         PerPhalanx::from_fn(|p| {
-            let pick = |s: &StudySummary| s.error_deg[src][p].as_ref().map(ArmError::of);
-            let all_on = pick(arms.all_on)?;
-            let all_off = pick(arms.all_off)?;
-            let floor = all_off.mean_square();
-            let above = all_on.mean_square() - floor;
-            let mut terms = Vec::with_capacity(arms.terms.len());
-            let mut sum = 0.0;
-            for (name, alone, without) in &arms.terms {
-                let (alone, without) = (pick(alone)?, pick(without)?);
-                let own = alone.mean_square() - floor;
-                sum += own;
-                terms.push(TermBudget {
-                    term: name.clone(),
-                    share: if above > 0.0 { own / above } else { 0.0 },
-                    alone,
-                    without,
-                });
-            }
-            Some(PhalanxBudget {
-                interaction_deg2: above - sum,
-                all_on,
-                all_off,
-                terms,
-            })
+            phalanx_budget(arms, |s| s.error_deg[src][p].as_ref().map(ArmError::of))
         })
     });
+    let poses = arms
+        .all_on
+        .poses
+        .iter()
+        .enumerate()
+        .map(|(k, pose)| PoseBudget {
+            motor_deg: pose.motor_deg,
+            error_deg: PerSource::from_fn(|src| {
+                PerPhalanx::from_fn(|p| {
+                    phalanx_budget(arms, |s| {
+                        s.poses.get(k)?.error_deg[src][p].as_ref().map(ArmError::of)
+                    })
+                })
+            }),
+        })
+        .collect();
     Budget {
         scenario: arms.all_on.scenario.clone(),
         seed: arms.all_on.seed,
         trials_per_arm,
         terms: arms.terms.iter().map(|(n, _, _)| n.clone()).collect(),
         error_deg,
+        poses,
         not_modelled,
     }
 }

@@ -23,7 +23,8 @@ mod trial;
 
 pub use adaptive::{AdaptiveQuantity, AdaptiveReport, adaptive_check};
 pub use budget::{
-    ArmError, Budget, BudgetArms, BudgetStudy, Declared, PhalanxBudget, TermBudget, budget,
+    ArmError, Budget, BudgetArms, BudgetStudy, Declared, PhalanxBudget, PoseBudget, TermBudget,
+    budget,
 };
 pub use crlb::{CramerRao, CramerRaoPhalanx, cramer_rao};
 pub use distribution::{Distribution, distribution, quantile};

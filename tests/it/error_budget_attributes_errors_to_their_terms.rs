@@ -80,3 +80,96 @@ fn a_budget_is_the_same_on_one_and_two_threads_and_refuses_an_unknown_term() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("`thumb`") && e.contains("laser_noise"), "{e}");
 }
+
+#[test]
+fn an_inclinometer_offset_and_its_loading_each_appear_in_their_own_term_pose_by_pose() {
+    use digitus::physics::{RunConditions, simulate_sweep};
+    use digitus::{PerPhalanx, Phalanx};
+    let mut s = digitus::scenario::load_file(&root().join("scenarios/ci/ideal.toml")).unwrap();
+    // A sensor whose only error is a fixed 0.5° offset of its distal mounting, heavy enough
+    // for its loading to show.
+    let c = &mut s.instruments.inclinometer;
+    (
+        c.noise_deg,
+        c.bias_deg,
+        c.misalignment_deg,
+        c.resolution_deg,
+    ) = (0.0, 0.0, 0.0, 0.0);
+    c.mounting_offset_deg = PerPhalanx::from_array([0.0, 0.0, 0.5]);
+    c.mass_g = 30.0;
+    let terms = [
+        Influence::Repeatability,
+        Influence::InclinometerSensor,
+        Influence::InclinometerLoading,
+    ];
+    let b = Run::new(&s).budget(&terms, 2).unwrap();
+    // The terms' places in the budget (the registry's order).
+    let (sensor, loading) = (1, 2);
+
+    // What the loading does, derived here from the physics alone: each mounting's sweep with
+    // and without the sensor's mass (no run-to-run variation: the loading arm has none), read
+    // as a perfect sensor would (proximal since the first pose, the others as differences of
+    // the neighbours' inclinations) against the unloaded finger's joints.
+    let n = s.sweep.motor_angles_deg().len();
+    let unloaded = simulate_sweep(&s, &RunConditions::nominal(n)).unwrap();
+    let c = &s.instruments.inclinometer;
+    let loaded = Phalanx::ALL.map(|p| {
+        let mut run = RunConditions::nominal(n);
+        run.added_masses[p.index()] = (
+            c.mass_g * 1e-3,
+            c.position * s.phalanges.get(p).length_mm * 1e-3,
+        );
+        simulate_sweep(&s, &run).unwrap()
+    });
+    let read = |p: Phalanx, k: usize| loaded[p.index()].poses[k].inclinations.unwrap()[p.index()];
+    let joint = |k: usize, j: usize| unloaded.poses[k].joints[j];
+    let mut largest = 0.0f64;
+    assert_eq!(b.poses.len(), n);
+    for (k, pose) in b.poses.iter().enumerate() {
+        let measured = [
+            read(Phalanx::Proximal, k) - read(Phalanx::Proximal, 0),
+            read(Phalanx::Medial, k) - read(Phalanx::Proximal, k),
+            read(Phalanx::Distal, k) - read(Phalanx::Medial, k),
+        ];
+        let truth = [joint(k, 0) - joint(0, 0), joint(k, 1), joint(k, 2)];
+        for p in Phalanx::ALL {
+            let j = p.index();
+            let expected = (measured[j] - truth[j]).to_degrees();
+            largest = largest.max(expected.abs());
+            let pb = pose.error_deg[Source::Inclinometer][p]
+                .as_ref()
+                .unwrap_or_else(|| panic!("pose {k} {p}"));
+            // A perfect, weightless sensor on a perfect finger reads its joints exactly.
+            assert!(pb.all_off.bias_deg.abs() < 1e-9, "pose {k} {p}: {pb:?}");
+            // The loading alone: loaded minus unloaded, the same in every trial.
+            let l = &pb.terms[loading].alone;
+            assert!(
+                (l.bias_deg - expected).abs() < 1e-9 && l.std_dev_deg < 1e-9,
+                "pose {k} {p}: loading {} expected {expected}",
+                l.bias_deg
+            );
+            // The offset: 0.5° on the distal joint in the sensor's term and in every arm it
+            // is on, nowhere without it.
+            let offset = if p == Phalanx::Distal { 0.5 } else { 0.0 };
+            let o = pb.terms[sensor].alone.bias_deg - pb.all_off.bias_deg;
+            assert!((o - offset).abs() < 1e-9, "pose {k} {p}: sensor term {o}");
+            let o = pb.all_on.bias_deg - pb.terms[sensor].without.bias_deg;
+            assert!((o - offset).abs() < 1e-9, "pose {k} {p}: all on {o}");
+            let o = pb.terms[loading].alone.bias_deg - pb.terms[sensor].alone.bias_deg;
+            assert!(
+                (o - (expected - offset)).abs() < 1e-9,
+                "pose {k} {p}: the loading arm holds {o} of the offset"
+            );
+        }
+        // Neither inclinometer term touches a scanner.
+        for src in [Source::Laser, Source::WhiteLight] {
+            for (p, pb) in pose.error_deg[src].iter() {
+                let pb = pb.as_ref().unwrap_or_else(|| panic!("pose {k} {src} {p}"));
+                assert_eq!(pb.terms[sensor].alone, pb.all_off, "pose {k} {src} {p}");
+                assert_eq!(pb.terms[loading].alone, pb.all_off, "pose {k} {src} {p}");
+            }
+        }
+    }
+    // The loading must be visible for the test to mean anything.
+    assert!(largest > 0.02, "the 30 g sensor moves no joint: {largest}°");
+}
