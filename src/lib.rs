@@ -22,4 +22,4 @@ pub mod score;
 pub mod study;
 mod vocabulary;
 
-pub use vocabulary::{PerPhalanx, PerSource, Phalanx, Scanner, Source};
+pub use vocabulary::{Influence, PerPhalanx, PerSource, Phalanx, Scanner, Source};

@@ -96,6 +96,59 @@ impl std::str::FromStr for Scanner {
     }
 }
 
+/// One influence factor of the error budget: a named term that can be switched off (how, and
+/// what it perturbs, is the run layer's: `run/budget.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Influence {
+    /// The mechanism's run-to-run variation: pull-in (servo) error and the encoder's
+    /// quantisation, friction spread, slack.
+    Repeatability,
+    /// The links as built: features, user meshes, pins off their axes and their clearance.
+    AsBuilt,
+    /// The laser's random errors: range noise, outliers, the arm's placement between runs.
+    LaserNoise,
+    /// The white light's random errors: range noise, outliers, the rig's placement.
+    WhiteLightNoise,
+    /// What the colour split has to clean: colour noise and background points.
+    Segmentation,
+    /// The inclinometer's own errors: noise, bias, misalignment, the mountings' offsets,
+    /// the reading's resolution.
+    InclinometerSensor,
+    /// The inclinometer's weight bending the finger it measures (its readings are scored
+    /// against the finger without it).
+    InclinometerLoading,
+}
+
+impl Influence {
+    pub const ALL: [Influence; 7] = [
+        Influence::Repeatability,
+        Influence::AsBuilt,
+        Influence::LaserNoise,
+        Influence::WhiteLightNoise,
+        Influence::Segmentation,
+        Influence::InclinometerSensor,
+        Influence::InclinometerLoading,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Influence::Repeatability => "repeatability",
+            Influence::AsBuilt => "as_built",
+            Influence::LaserNoise => "laser_noise",
+            Influence::WhiteLightNoise => "white_light_noise",
+            Influence::Segmentation => "segmentation",
+            Influence::InclinometerSensor => "inclinometer_sensor",
+            Influence::InclinometerLoading => "inclinometer_loading",
+        }
+    }
+
+    /// The term named `name`, if there is one.
+    pub fn parse(name: &str) -> Option<Influence> {
+        Influence::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
 /// Defines a name enum's `ALL`, `name`, `index`, `Display` and `FromStr`, and its keyed
 /// container with one public field per name.
 macro_rules! vocabulary {

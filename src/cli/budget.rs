@@ -1,6 +1,8 @@
-//! `digitus budget SCENARIO [--trials N] [--terms a,b,…] [--threads N] [--shard K/N] [--resume] [--out DIR]`: where each
-//! degree of error comes from — the influence factors' arms as Monte-Carlo studies with common
-//! random numbers — as `DIR/budget.json` and a table.
+//! `digitus budget SCENARIO [--trials N] [--terms a,b,…] [--threads N] [--shard K/N] [--resume]
+//! [--out DIR]`: where each degree of error comes from — the influence factors' arms as
+//! Monte-Carlo studies with common random numbers — as `DIR/budget.json`, a table, a
+//! stacked-bar figure per source (`DIR/plots/budget_<source>.svg`) and a recording
+//! (`DIR/recording.rrd`).
 
 use std::path::PathBuf;
 
@@ -37,6 +39,8 @@ pub(crate) struct BudgetArgs {
     /// Output folder (default: out/<scenario name>/budget/).
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    recording: super::recording::RecordingArgs,
 }
 
 pub(crate) fn run(a: BudgetArgs) -> Result<(), Failure> {
@@ -110,18 +114,41 @@ pub(crate) fn run(a: BudgetArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    write_budget(&budget_of(&terms, &studies, a.trials), &dir)
+    write_budget(&budget_of(&terms, &studies, a.trials), &dir, &a.recording)
 }
 
 /// The folder's `budget-study.json`.
 pub(crate) const STUDY: &str = "budget-study.json";
 
-/// Writes `DIR/budget.json` and prints the table.
-pub(crate) fn write_budget(budget: &Budget, dir: &std::path::Path) -> Result<(), Failure> {
-    let json = serde_json::to_vec_pretty(budget).map_err(|e| Failure::Other(e.into()))?;
+/// Writes `DIR/budget.json`, its figures and its recording, and prints the table.
+pub(crate) fn write_budget(
+    budget: &Budget,
+    dir: &std::path::Path,
+    recording: &super::recording::RecordingArgs,
+) -> Result<(), Failure> {
+    let other = |e: anyhow::Error| Failure::Other(e);
+    let json = serde_json::to_vec_pretty(budget).map_err(|e| other(e.into()))?;
     let file = dir.join("budget.json");
-    write_atomic(&file, &json).map_err(Failure::Other)?;
-    outln!("{}\nwrote {}", table(budget), file.display());
+    write_atomic(&file, &json).map_err(other)?;
+    for fig in digitus::report::budget_figures(budget).map_err(|e| other(anyhow!(e)))? {
+        write_atomic(&dir.join("plots").join(&fig.file_name), fig.svg.as_bytes()).map_err(other)?;
+    }
+    let rec = super::recording::Recording::start(
+        recording,
+        dir,
+        &format!("{} budget", budget.scenario),
+        digitus::report::budget_blueprint(),
+    )?;
+    if let Some(rec) = rec {
+        rec.each(|s| digitus::report::record_budget(s, budget))
+            .map_err(|e| other(anyhow!(e)))?;
+        rec.finish()?;
+    }
+    outln!(
+        "{}\nwrote {} and plots/budget_<source>.svg",
+        table(budget),
+        file.display()
+    );
     Ok(())
 }
 
@@ -185,7 +212,11 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &std::path::Path) -> Result<(), Failu
     };
     let json = serde_json::to_vec_pretty(&whole).map_err(|e| Failure::Other(e.into()))?;
     write_atomic(&out.join(STUDY), &json).map_err(Failure::Other)?;
-    write_budget(&budget_of(&terms, &studies, header.trials_per_arm), out)
+    write_budget(
+        &budget_of(&terms, &studies, header.trials_per_arm),
+        out,
+        &super::recording::RecordingArgs::default(),
+    )
 }
 
 fn table(b: &Budget) -> String {

@@ -7,8 +7,11 @@ use std::time::Instant;
 
 use anyhow::anyhow;
 use comfy_table::{Table, presets::UTF8_FULL_CONDENSED};
+use digitus::Influence;
 use digitus::run::Run;
-use digitus::study::{GateResult, MemorySink, StudyMode, StudyPlan, evaluate_gates, gates_need};
+use digitus::study::{
+    GateInputs, GateResult, MemorySink, StudyMode, StudyPlan, evaluate_gates, gates_need,
+};
 use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
 
 use super::{Failure, write_atomic};
@@ -29,17 +32,17 @@ fn check(path: &Path, reconstructor: Option<&str>) -> Result<Checked, Failure> {
             path.display()
         )));
     };
-    let (need_run, need_study) = gates_need(&g);
+    let need = gates_need(&g);
     let mut run = Run::new(&s);
     if let Some(ext) = &external {
         run = run.reconstructor(ext);
     }
-    let report = if need_run {
+    let report = if need.run {
         Some(run.report().map_err(|e| Failure::Other(e.into()))?)
     } else {
         None
     };
-    let study = match (&g.montecarlo, need_study) {
+    let study = match (&g.montecarlo, need.study) {
         (Some(m), true) => {
             let plan = StudyPlan {
                 mode: StudyMode::Fixed { trials: m.trials },
@@ -52,9 +55,24 @@ fn check(path: &Path, reconstructor: Option<&str>) -> Result<Checked, Failure> {
         }
         _ => None,
     };
+    let budget = match (&g.budget, need.budget) {
+        (Some(b), true) => {
+            let terms = b.terms.clone().unwrap_or_else(|| Influence::ALL.to_vec());
+            Some(
+                run.budget(&terms, b.trials)
+                    .map_err(|e| Failure::Other(e.into()))?,
+            )
+        }
+        _ => None,
+    };
+    let inputs = GateInputs {
+        run: report.as_ref(),
+        study: study.as_ref(),
+        budget: budget.as_ref(),
+    };
     Ok(Checked {
         name: path.display().to_string(),
-        results: evaluate_gates(&g, report.as_ref(), study.as_ref()),
+        results: evaluate_gates(&g, inputs),
         seconds: start.elapsed().as_secs_f64(),
     })
 }

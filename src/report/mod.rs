@@ -13,10 +13,10 @@ mod rrd_writer;
 mod scene;
 
 pub use error::ReportError;
-pub use plots::{Figure, figures, sensitivity};
+pub use plots::{Figure, budget_figures, figures, sensitivity};
 pub use recording::{
-    APPLICATION_ID, motor_time, record_run, record_study_summary, record_trial, run_blueprint,
-    run_summary_markdown, study_blueprint,
+    APPLICATION_ID, budget_blueprint, motor_time, record_budget, record_run, record_study_summary,
+    record_trial, run_blueprint, run_summary_markdown, study_blueprint,
 };
 pub use rrd_writer::{RrdWriter, RrdWriterHandle, rrd_writer};
 pub use scene::{RunScene, ScannerScene};

@@ -437,6 +437,160 @@ pub fn sensitivity(
     )
 }
 
+/// One bar of a budget figure: its segments (label, mean square in deg²), stacked up from zero
+/// where positive and down from zero where negative.
+struct Bar {
+    label: String,
+    segments: Vec<(usize, f64)>,
+}
+
+/// The error budget as stacked bars, one figure per source (`budget_<source>.svg`), a panel
+/// per phalanx: a bar for the whole sweep, then one per pose. Each bar is the all-on mean
+/// square error (deg²) split into the all-off floor, each term's own part (the term alone
+/// above the floor) and the interaction (what the terms alone leave over, possibly
+/// negative): mean squares add, RMS errors do not.
+pub fn budget_figures(b: &crate::study::Budget) -> Result<Vec<Figure>, ReportError> {
+    let mut names = vec!["floor (all off)".to_string()];
+    names.extend(b.terms.iter().cloned());
+    names.push("interaction".to_string());
+    let colour = |k: usize| -> RGBColor {
+        if k == 0 {
+            RGBColor(190, 190, 190)
+        } else if k == names.len() - 1 {
+            RGBColor(60, 60, 60)
+        } else {
+            let c = Palette99::pick(k - 1).to_rgba();
+            RGBColor(c.0, c.1, c.2)
+        }
+    };
+    let bar = |label: String, pb: &crate::study::PhalanxBudget| {
+        let floor = pb.all_off.rms_deg.powi(2);
+        let mut segments = vec![(0, floor)];
+        for (k, t) in pb.terms.iter().enumerate() {
+            segments.push((k + 1, t.alone.rms_deg.powi(2) - floor));
+        }
+        segments.push((pb.terms.len() + 1, pb.interaction_deg2));
+        Bar { label, segments }
+    };
+    let mut out = Vec::new();
+    for source in Source::ALL {
+        let panels: Vec<(Phalanx, Vec<Bar>)> = Phalanx::ALL
+            .iter()
+            .map(|&p| {
+                let mut bars = Vec::new();
+                if let Some(pb) = &b.error_deg[source][p] {
+                    bars.push(bar("sweep".into(), pb));
+                }
+                for pose in &b.poses {
+                    if let Some(pb) = &pose.error_deg[source][p] {
+                        bars.push(bar(format!("{:.0}°", pose.motor_deg), pb));
+                    }
+                }
+                (p, bars)
+            })
+            .collect();
+        if panels.iter().all(|(_, bars)| bars.is_empty()) {
+            continue;
+        }
+        let name = format!("budget_{source}");
+        let err = |e: &dyn std::fmt::Display| ReportError::Plot {
+            figure: name.clone(),
+            message: e.to_string(),
+        };
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (460 * 3, 460)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| err(&e))?;
+            let areas = root.split_evenly((1, 3));
+            for (area, (p, bars)) in areas.iter().zip(&panels) {
+                let extent = |sign: f64| {
+                    bars.iter()
+                        .map(|b| {
+                            b.segments
+                                .iter()
+                                .map(|s| s.1 * sign)
+                                .filter(|v| *v > 0.0)
+                                .sum::<f64>()
+                        })
+                        .fold(0.0, f64::max)
+                };
+                let (lo, hi) = (-extent(-1.0), extent(1.0));
+                let pad = ((hi - lo) * 0.05).max(1e-9);
+                // Head room for the legend above the bars.
+                let head = (hi - lo) * 0.4;
+                let n = bars.len().max(1);
+                let mut chart = ChartBuilder::on(area)
+                    .caption(format!("{source}, {p}"), ("sans-serif", 18))
+                    .margin(12)
+                    .x_label_area_size(36)
+                    .y_label_area_size(56)
+                    .build_cartesian_2d(-0.5..n as f64 - 0.5, (lo - pad)..(hi + pad + head))
+                    .map_err(|e| err(&e))?;
+                let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
+                chart
+                    .configure_mesh()
+                    .x_labels(n)
+                    .x_label_formatter(&|x| {
+                        let k = x.round();
+                        if (x - k).abs() < 1e-6 && k >= 0.0 {
+                            labels.get(k as usize).cloned().unwrap_or_default()
+                        } else {
+                            String::new()
+                        }
+                    })
+                    .x_desc("the sweep, then each pose (motor)")
+                    .y_desc("mean square error (deg²)")
+                    .light_line_style(WHITE.mix(0.0))
+                    .draw()
+                    .map_err(|e| err(&e))?;
+                for (k, label) in names.iter().enumerate() {
+                    let c = colour(k);
+                    let mut rects = Vec::new();
+                    for (i, b) in bars.iter().enumerate() {
+                        // Where this segment starts: the same-signed segments before it.
+                        let Some(&(_, v)) = b.segments.iter().find(|s| s.0 == k) else {
+                            continue;
+                        };
+                        let base: f64 = b
+                            .segments
+                            .iter()
+                            .take_while(|s| s.0 != k)
+                            .map(|s| s.1)
+                            .filter(|w| w.signum() == v.signum())
+                            .sum();
+                        let x = i as f64;
+                        rects.push(Rectangle::new(
+                            [(x - 0.35, base), (x + 0.35, base + v)],
+                            c.filled(),
+                        ));
+                    }
+                    chart
+                        .draw_series(rects)
+                        .map_err(|e| err(&e))?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled())
+                        });
+                }
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperMiddle)
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 12))
+                    .draw()
+                    .map_err(|e| err(&e))?;
+            }
+            root.present().map_err(|e| err(&e))?;
+        }
+        out.push(Figure {
+            file_name: format!("{name}.svg"),
+            svg,
+        });
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

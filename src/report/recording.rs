@@ -16,6 +16,8 @@
 //! - `angles/<source>/<phalanx>`, `truth/<source>/<phalanx>`, `error/<source>/<phalanx>`,
 //!   `std_dev/<phalanx>`: the report's per-pose numbers, degrees (the same f64 values).
 //! - `failures`: a text log line per failed pose; `summary`: the report's summary as markdown.
+//! - A budget's: `budget/<source>/<phalanx>/<arm>` (arms `all_on`, `all_off`, `<term>_alone`),
+//!   each pose's RMS error over the trials, degrees; `budget`: the pooled budget as markdown.
 //!
 //! Timelines: `motor_deg` (the commanded shaft rotation rounded to whole degrees: the paper's
 //! 18° steps are exact) and `pose` (the pose's index, exact whatever the steps). The scene is
@@ -32,7 +34,7 @@ use super::scene::{RunScene, ScannerScene};
 use crate::physics::{LinkPose, TruthSweep};
 use crate::reconstruct::{FittedAxis, PoseCloud};
 use crate::score::RunReport;
-use crate::study::{StudySummary, TrialRecord};
+use crate::study::{Budget, StudySummary, TrialRecord};
 use crate::{PerPhalanx, Phalanx, Source};
 
 /// The application id the viewer groups digitus recordings under.
@@ -578,5 +580,87 @@ pub fn record_study_summary(rec: &RecordingStream, s: &StudySummary) -> Result<(
         ));
     }
     rec.log_static("summary", &rr::TextDocument::from_markdown(md))
+        .map_err(err)
+}
+
+/// The layout of a budget's recording: each source's arms along the sweep beside the table.
+pub fn budget_blueprint() -> rr::blueprint::Blueprint {
+    use rr::blueprint::{Blueprint, Horizontal, TextDocumentView, TimeSeriesView, Vertical};
+    let views = Source::ALL
+        .iter()
+        .map(|s| {
+            TimeSeriesView::new(format!("{s}: RMS error of each arm (°)"))
+                .with_origin(format!("/budget/{s}"))
+                .into()
+        })
+        .collect::<Vec<_>>();
+    Blueprint::new(Horizontal::new([
+        Vertical::new(views).into(),
+        TextDocumentView::new("budget")
+            .with_origin("/budget_table")
+            .into(),
+    ]))
+    .with_auto_views(false)
+}
+
+/// A budget: each arm's RMS error pose by pose (on `motor_deg` and `pose`), and the pooled
+/// budget as markdown (static `budget_table`).
+pub fn record_budget(rec: &RecordingStream, b: &Budget) -> Result<(), ReportError> {
+    for (k, pose) in b.poses.iter().enumerate() {
+        rec.set_time_sequence("motor_deg", motor_time(pose.motor_deg));
+        rec.set_time_sequence("pose", k as i64);
+        for (source, phalanges) in pose.error_deg.iter() {
+            for (p, pb) in phalanges.iter() {
+                let Some(pb) = pb else { continue };
+                let arms = [
+                    ("all_on".to_string(), &pb.all_on),
+                    ("all_off".to_string(), &pb.all_off),
+                ]
+                .into_iter()
+                .chain(
+                    pb.terms
+                        .iter()
+                        .map(|t| (format!("{}_alone", t.term), &t.alone)),
+                );
+                for (arm, e) in arms {
+                    rec.log(
+                        format!("budget/{source}/{p}/{arm}"),
+                        &rr::Scalars::single(e.rms_deg),
+                    )
+                    .map_err(err)?;
+                }
+            }
+        }
+    }
+    let mut md = format!(
+        "# {} — error budget, seed {}, {} trials an arm\n\nShare: the term alone's mean square \
+         above the all-off floor, of the all-on one's.\n\n| source | phalanx | arm | bias ° | RMS ° (95 %) | share |\n|---|---|---|---|---|---|\n",
+        b.scenario, b.seed, b.trials_per_arm
+    );
+    for (source, phalanges) in b.error_deg.iter() {
+        for (p, pb) in phalanges.iter() {
+            let Some(pb) = pb else { continue };
+            let mut row = |arm: &str, e: &crate::study::ArmError, share: String| {
+                md.push_str(&format!(
+                    "| {source} | {p} | {arm} | {:+.4} | {:.4} ({:.4}–{:.4}) | {share} |\n",
+                    e.bias_deg, e.rms_deg, e.rms_ci95_deg[0], e.rms_ci95_deg[1]
+                ));
+            };
+            row("all on", &pb.all_on, "100 %".into());
+            for t in &pb.terms {
+                row(
+                    &format!("{} alone", t.term),
+                    &t.alone,
+                    format!("{:.0} %", 100.0 * t.share),
+                );
+            }
+            row("all off", &pb.all_off, "floor".into());
+        }
+    }
+    md.push_str("\n## Not modelled\n\n");
+    for d in &b.not_modelled {
+        md.push_str(&format!("- **{}**: {}\n", d.factor, d.why));
+    }
+    rec.log_static("budget_table", &rr::TextDocument::from_markdown(md))
         .map_err(err)
 }

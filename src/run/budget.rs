@@ -1,69 +1,18 @@
 //! The influence factors of the error budget, one registry: each a named term, what it
 //! perturbs, and how it is switched off in a scenario; the factors digitus does not model,
-//! declared with why. A term added later (instrument systematics, tendon friction) registers
-//! itself here and nowhere else. [`Run::budget`] runs the budget's arms (all on, all off, each
+//! declared with why. A term added later (instrument systematics, tendon friction) is a name in
+//! [`Influence`] (the vocabulary, so that scenarios can gate it) and its switch here, nowhere
+//! else. [`Run::budget`] runs the budget's arms (all on, all off, each
 //! alone, each left out: 2T + 2 studies for T terms) with common random numbers.
 
-use serde::{Deserialize, Serialize};
-
 use super::{Run, RunError};
-use crate::Phalanx;
 use crate::scenario::{AsBuilt, PinFit, Scenario, Variation};
 use crate::study::{
     Budget, BudgetArms, Declared, MemorySink, StudyMode, StudyPlan, StudySummary, budget,
 };
-
-/// One influence factor the budget can switch off.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Influence {
-    /// The mechanism's run-to-run variation: pull-in (servo) error and the encoder's
-    /// quantisation, friction spread, slack.
-    Repeatability,
-    /// The links as built: features, user meshes, pins off their axes and their clearance.
-    AsBuilt,
-    /// The laser's random errors: range noise, outliers, the arm's placement between runs.
-    LaserNoise,
-    /// The white light's random errors: range noise, outliers, the rig's placement.
-    WhiteLightNoise,
-    /// What the colour split has to clean: colour noise and background points.
-    Segmentation,
-    /// The inclinometer's own errors: noise, bias, misalignment, the mountings' offsets,
-    /// the reading's resolution.
-    InclinometerSensor,
-    /// The inclinometer's weight bending the finger it measures (its readings are scored
-    /// against the finger without it).
-    InclinometerLoading,
-}
+use crate::{Influence, Phalanx};
 
 impl Influence {
-    pub const ALL: [Influence; 7] = [
-        Influence::Repeatability,
-        Influence::AsBuilt,
-        Influence::LaserNoise,
-        Influence::WhiteLightNoise,
-        Influence::Segmentation,
-        Influence::InclinometerSensor,
-        Influence::InclinometerLoading,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Influence::Repeatability => "repeatability",
-            Influence::AsBuilt => "as_built",
-            Influence::LaserNoise => "laser_noise",
-            Influence::WhiteLightNoise => "white_light_noise",
-            Influence::Segmentation => "segmentation",
-            Influence::InclinometerSensor => "inclinometer_sensor",
-            Influence::InclinometerLoading => "inclinometer_loading",
-        }
-    }
-
-    /// The term named `name`, if there is one.
-    pub fn parse(name: &str) -> Option<Influence> {
-        Influence::ALL.into_iter().find(|t| t.name() == name)
-    }
-
     /// The scenario keys the term perturbs, as `budget` prints them.
     pub fn perturbs(self) -> &'static str {
         match self {

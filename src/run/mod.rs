@@ -24,8 +24,9 @@ mod external;
 mod nominal;
 mod trial;
 
+pub use crate::Influence;
 pub use acquire::{Acquisitions, ScannerRun, acquire};
-pub use budget::{Influence, budget_arms, budget_of, budget_terms, not_modelled};
+pub use budget::{budget_arms, budget_of, budget_terms, not_modelled};
 pub use error::RunError;
 pub use external::ExternalReconstructor;
 pub use nominal::{NominalTruth, nominal_truth, truth_deg};

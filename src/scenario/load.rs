@@ -920,6 +920,42 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
                 format!("expected a number ≤ 1, found {r}"),
             ));
         }
+        if let Some(b) = &g.budget {
+            if b.trials < 2 {
+                faults.push((
+                    "gates.budget.trials".into(),
+                    format!("expected at least 2 trials an arm, found {}", b.trials),
+                ));
+            }
+            for (term, sources) in &b.bounds {
+                if let Some(terms) = &b.terms
+                    && !terms.contains(term)
+                {
+                    faults.push((
+                        format!("gates.budget.{}", term.name()),
+                        format!(
+                            "a bound on a term the budget leaves out: expected one of gates.budget.terms ({})",
+                            terms.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
+                        ),
+                    ));
+                }
+                for (src, phalanges) in sources.iter() {
+                    for (p, tb) in phalanges.unwrap_or_default().iter() {
+                        let Some(tb) = tb else { continue };
+                        for (q, v) in [("rms_deg", tb.rms_deg), ("share", tb.share)] {
+                            if let Some(v) = v
+                                && !(v.is_finite() && v > 0.0)
+                            {
+                                faults.push((
+                                    format!("gates.budget.{}.{src}.{p}.{q}", term.name()),
+                                    format!("expected a finite bound > 0, found {v}"),
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
+        }
         if let Some(m) = &g.montecarlo
             && m.trials < 2
         {

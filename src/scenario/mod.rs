@@ -23,4 +23,7 @@ pub use model::{
     Reconstruction, Scenario, Sweep, Table, Variation, WhiteLight,
 };
 pub use rewrite::rewrite;
-pub use study::{Gates, MonteCarlo, MonteCarloGates, ParameterSweep, PhalanxBounds, SourceBounds};
+pub use study::{
+    BudgetGates, Gates, MonteCarlo, MonteCarloGates, ParameterSweep, PhalanxBounds, SourceBounds,
+    TermBounds, TermSourceBounds,
+};

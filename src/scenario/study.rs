@@ -65,6 +65,34 @@ pub struct Gates {
     /// The least logistic R² of every source and phalanx.
     pub min_r_squared: Option<f64>,
     pub montecarlo: Option<MonteCarloGates>,
+    pub budget: Option<BudgetGates>,
+}
+
+/// `[gates.budget]`: an error budget of `trials` trials an arm over `terms` (default: every
+/// term), and bounds on its terms, keyed by term, source and phalanx, e.g.
+/// `as_built.laser.distal.rms_deg = 0.3`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BudgetGates {
+    pub trials: usize,
+    #[serde(default)]
+    pub terms: Option<Vec<crate::Influence>>,
+    /// Every other key: a term's bounds.
+    #[serde(flatten)]
+    pub bounds: std::collections::BTreeMap<crate::Influence, TermSourceBounds>,
+}
+
+/// One term's bounds per source and phalanx; a source or phalanx left out is not gated.
+pub type TermSourceBounds = crate::PerSource<Option<crate::PerPhalanx<Option<TermBounds>>>>;
+
+/// Bounds on one term of one source and phalanx.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TermBounds {
+    /// The RMS error with the term alone on (every other budgeted term off), at most
+    /// (degrees).
+    pub rms_deg: Option<f64>,
+    /// The term's share of the error above the all-off floor, at most.
+    pub share: Option<f64>,
 }
 
 /// `[gates.montecarlo]`: a study of `trials` trials, and bounds on its results.

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use super::budget::Budget;
 use super::summary::StudySummary;
 use crate::scenario::{Gates, PhalanxBounds, SourceBounds};
 use crate::score::RunReport;
@@ -59,24 +60,41 @@ fn per_phalanx(
     }
 }
 
-/// Whether the gates need the scenario's run, and a Monte-Carlo study.
-pub fn gates_need(g: &Gates) -> (bool, bool) {
-    let run =
-        g.rms_error_deg.is_some() || g.std_dev_mean_deg.is_some() || g.min_r_squared.is_some();
-    let study = g
-        .montecarlo
-        .as_ref()
-        .is_some_and(|m| m.rms_error_upper95_deg.is_some());
-    (run, study)
+/// What a scenario's gates need computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GateNeeds {
+    /// The scenario's run, under its own seed.
+    pub run: bool,
+    /// A Monte-Carlo study (`[gates.montecarlo]`).
+    pub study: bool,
+    /// An error budget (`[gates.budget]`).
+    pub budget: bool,
 }
 
-/// Every gate of `g`, in the order of the section: the run's (if `run` is given), then the
-/// study's (if `study` is given).
-pub fn evaluate_gates(
-    g: &Gates,
-    run: Option<&RunReport>,
-    study: Option<&StudySummary>,
-) -> Vec<GateResult> {
+/// What the gates of `g` need.
+pub fn gates_need(g: &Gates) -> GateNeeds {
+    GateNeeds {
+        run: g.rms_error_deg.is_some() || g.std_dev_mean_deg.is_some() || g.min_r_squared.is_some(),
+        study: g
+            .montecarlo
+            .as_ref()
+            .is_some_and(|m| m.rms_error_upper95_deg.is_some()),
+        budget: g.budget.as_ref().is_some_and(|b| !b.bounds.is_empty()),
+    }
+}
+
+/// What the gates are evaluated on; each group of gates is checked only if its result is
+/// given.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GateInputs<'a> {
+    pub run: Option<&'a RunReport>,
+    pub study: Option<&'a StudySummary>,
+    pub budget: Option<&'a Budget>,
+}
+
+/// Every gate of `g`, in the order of the section: the run's, the study's, the budget's.
+pub fn evaluate_gates(g: &Gates, inputs: GateInputs) -> Vec<GateResult> {
+    let GateInputs { run, study, budget } = inputs;
     let mut out = Vec::new();
     if let Some(r) = run {
         if let Some(b) = &g.rms_error_deg {
@@ -108,6 +126,26 @@ pub fn evaluate_gates(
         per_source(&mut out, "montecarlo.rms_error_upper95_deg", b, |s, p| {
             st.error_deg[s][p].map(|d| d.rms_ci95[1])
         });
+    }
+    if let (Some(g), Some(b)) = (&g.budget, budget) {
+        for (term, sources) in &g.bounds {
+            for (src, phalanges) in sources.iter() {
+                let Some(phalanges) = phalanges else { continue };
+                for (p, bounds) in phalanges.iter() {
+                    let Some(bounds) = bounds else { continue };
+                    let own = b.error_deg[src][p]
+                        .as_ref()
+                        .and_then(|pb| pb.terms.iter().find(|t| t.term == term.name()));
+                    let name = |q: &str| format!("budget.{}.{src}.{p}.{q}", term.name());
+                    if let Some(bound) = bounds.rms_deg {
+                        out.push(upper(name("rms_deg"), own.map(|t| t.alone.rms_deg), bound));
+                    }
+                    if let Some(bound) = bounds.share {
+                        out.push(upper(name("share"), own.map(|t| t.share), bound));
+                    }
+                }
+            }
+        }
     }
     out
 }

@@ -34,7 +34,7 @@ pub use folder::{
     DIGITUS_VERSION, JsonlSink, StudyHeader, header_path, merge_records, read_header, read_records,
     records_jsonl, trials_path,
 };
-pub use gate::{GateResult, evaluate_gates, gates_need};
+pub use gate::{GateInputs, GateNeeds, GateResult, evaluate_gates, gates_need};
 pub use grid::{GridPoint, grid_points};
 pub use plan::{ClusterPlan, Waves, shell_quote};
 pub use shards::{MergedStudy, ShardFolder, merge_shards};

@@ -69,6 +69,17 @@ fn a_budget_is_the_same_on_one_and_two_threads_and_refuses_an_unknown_term() {
     );
     let b: digitus::study::Budget = serde_json::from_slice(&one).unwrap();
     assert_eq!((b.trials_per_arm, b.terms.len()), (2, 2));
+    assert_eq!(b.poses.len(), 6, "quick.toml's six poses");
+    // A stacked-bar figure per source, its legend naming every term, and the recording.
+    for source in ["laser", "white_light", "inclinometer"] {
+        let svg = std::fs::read_to_string(tmp.path().join(format!("t1/plots/budget_{source}.svg")))
+            .unwrap_or_else(|e| panic!("budget_{source}.svg: {e}"));
+        for label in ["floor (all off)", "as_built", "laser_noise", "interaction"] {
+            assert!(svg.contains(label), "budget_{source}.svg lacks {label}");
+        }
+    }
+    let rrd = std::fs::metadata(tmp.path().join("t1/recording.rrd")).unwrap();
+    assert!(rrd.len() > 1000, "recording.rrd has {} bytes", rrd.len());
 
     let o = digitus([
         "budget",

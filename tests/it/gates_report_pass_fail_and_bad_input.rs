@@ -75,3 +75,56 @@ fn gates_pass_fail_and_reject_bad_input() {
         "{stderr}"
     );
 }
+
+#[test]
+fn budget_gates_bound_each_term_and_refuse_unknown_terms() {
+    let tmp = tempfile::tempdir().unwrap();
+    // On the ideal finger the laser's noise is the whole of its error above the floor (share
+    // 1) and the white light's noise none of it (share 0); no laser noise reaches 1e-7°.
+    let gated = common::quick_with(
+        tmp.path(),
+        "budget.toml",
+        "[gates.budget]\ntrials = 2\nterms = [\"laser_noise\", \"white_light_noise\"]\n\
+         laser_noise.laser.distal = { rms_deg = 1.0, share = 1.0 }\n\
+         white_light_noise.laser.distal.share = 1e-9\n\
+         laser_noise.laser.medial.rms_deg = 1e-7\n",
+    );
+    let out = gate(&[gated.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stdout.contains("budget.laser_noise.laser.distal.share")
+            && stdout.contains("budget.white_light_noise.laser.distal.share"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("1 gate(s) failed")
+            && stderr.contains("budget.laser_noise.laser.medial.rms_deg"),
+        "{stderr}"
+    );
+
+    // A term the registry does not know, and a bound on a term the budget leaves out: bad
+    // input naming the file and the key.
+    for (name, extra, expected) in [
+        (
+            "thumb.toml",
+            "[gates.budget]\ntrials = 2\nthumb.laser.distal.rms_deg = 1.0\n",
+            "thumb",
+        ),
+        (
+            "left_out.toml",
+            "[gates.budget]\ntrials = 2\nterms = [\"laser_noise\"]\nas_built.laser.distal.rms_deg = 1.0\n",
+            "gates.budget.as_built",
+        ),
+    ] {
+        let bad = common::quick_with(tmp.path(), name, extra);
+        let out = gate(&[bad.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(name) && stderr.contains(expected),
+            "{stderr}"
+        );
+    }
+}
