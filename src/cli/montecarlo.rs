@@ -17,7 +17,7 @@ use digitus::scenario::Scenario;
 use digitus::study::{
     JsonlSink, Shard, ShardFolder, StudyError, StudyHeader, StudyMode, StudyPlan, StudySummary,
     TrialRecord, TrialSink, adaptive_check, grid_points, header_path, merge_shards, read_header,
-    read_records, records_jsonl, summarize, trials_path,
+    read_records, records_jsonl, trials_path,
 };
 use digitus::{Phalanx, Source};
 
@@ -245,7 +245,9 @@ fn table(summary: &StudySummary) -> String {
         "mean °",
         "std dev °",
         "2.5–97.5 % °",
-        "CRLB °",
+        "CRLB, all round °",
+        "CRLB, Jacobian °",
+        "efficiency",
     ]);
     for (source, e) in summary.error_deg.iter() {
         for (p, d) in e.iter() {
@@ -253,6 +255,11 @@ fn table(summary: &StudySummary) -> String {
                 Source::Laser => summary.cramer_rao.laser[p].map(|c| c.bound_deg),
                 _ => None,
             };
+            let jacobian = summary
+                .cramer_rao
+                .jacobian
+                .as_ref()
+                .and_then(|j| j[source][p]);
             let mut row = vec![source.to_string(), p.to_string()];
             match d {
                 Some(d) => row.extend([
@@ -265,6 +272,12 @@ fn table(summary: &StudySummary) -> String {
                 None => row.extend(std::iter::repeat_n("–".to_string(), 5)),
             }
             row.push(cell(crlb));
+            row.push(cell(jacobian.map(|j| j.bound_deg)));
+            row.push(
+                jacobian
+                    .map(|j| format!("{:.2}", j.efficiency))
+                    .unwrap_or_else(|| "–".into()),
+            );
             t.add_row(row);
         }
     }
@@ -440,7 +453,7 @@ pub(crate) fn merge_study(dirs: &[PathBuf], out: &Path) -> Result<StudySummary, 
     )
     .map_err(other)?;
     write_atomic(&trials_path(out), records_jsonl(&records).as_bytes()).map_err(other)?;
-    let summary = summarize(&header.scenario, &records);
+    let summary = digitus::run::summarize_study(&header.scenario, &records);
     write_atomic(
         &out.join("summary.json"),
         &serde_json::to_vec_pretty(&summary).map_err(other)?,
@@ -490,7 +503,7 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, plan: Option<&Path>) -> Result
     )
     .map_err(other)?;
     write_atomic(&trials_path(out), records_jsonl(&records).as_bytes()).map_err(other)?;
-    let mut summary = summarize(&header.scenario, &records);
+    let mut summary = digitus::run::summarize_study(&header.scenario, &records);
     let mut next = None;
     if let Some((p, plan)) = &plan
         && let Some(w) = &plan.adaptive

@@ -10,10 +10,12 @@ use crate::scenario::Scenario;
 
 use super::error::InstrumentError;
 use super::frame::InstrumentFrame;
-use super::laser::{LaserScan, scan_laser, scan_laser_points};
+use super::laser::{LaserScan, laser_point_sigmas, scan_laser, scan_laser_points};
 use super::link::Links;
 use super::scene::Scene;
-use super::white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
+use super::white_light::{
+    ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points, white_light_point_sigmas,
+};
 
 /// A laser run: truth of its sweep, the arm's frame and one scan per pose.
 pub struct LaserRun {
@@ -173,4 +175,46 @@ pub fn acquire_white_light_clouds(
         scan_white_light_points(cfg, scene, &rig, r).map(|scan| (scan.points_mm(), scan.colours))
     })?;
     Ok((truth, rig, clouds))
+}
+
+/// One laser pose for the Cramér–Rao bound: the clouds as delivered, and each point's noise
+/// off its phalanx (1σ, mm; None off it or for an outlier: [`laser_point_sigmas`]).
+pub type LaserSigmas = (LabelledClouds, [Vec<Option<f64>>; 3]);
+
+/// One white-light pose for the bound: the cloud as delivered, and each point's phalanx and
+/// noise off it ([`white_light_point_sigmas`]).
+pub type WhiteLightSigmas = (ColouredCloud, Vec<Option<(crate::Phalanx, f64)>>);
+
+/// The laser run of [`acquire_laser_clouds`] (the same draws, so the same clouds), with each
+/// point's noise for the Cramér–Rao bound; each pose's truth is dropped once it is reduced.
+pub fn acquire_laser_sigmas(
+    s: &Scenario,
+    seed: u64,
+    links: &Links,
+) -> Result<Vec<LaserSigmas>, InstrumentError> {
+    let frame = laser_frame(s, seed);
+    let cfg = &s.instruments.laser;
+    let (_, poses) = acquire(s, seed, links, "laser", None, |scene, r| {
+        scan_laser(cfg, scene, &frame, r)
+            .map(|scan| (scan.clouds_mm(), laser_point_sigmas(cfg, &frame, &scan)))
+    })?;
+    Ok(poses)
+}
+
+/// The white-light run of [`acquire_white_light_clouds`], with each point's noise for the
+/// bound.
+pub fn acquire_white_light_sigmas(
+    s: &Scenario,
+    seed: u64,
+    links: &Links,
+) -> Result<Vec<WhiteLightSigmas>, InstrumentError> {
+    let rig = white_light_rig(s, seed)?;
+    let cfg = &s.instruments.white_light;
+    let (_, poses) = acquire(s, seed, links, "white_light", None, |scene, r| {
+        scan_white_light(cfg, scene, &rig, r).map(|scan| {
+            let sigmas = white_light_point_sigmas(cfg, &rig, &scan);
+            ((scan.points_mm(), scan.colours), sigmas)
+        })
+    })?;
+    Ok(poses)
 }

@@ -103,13 +103,7 @@ fn scan(
     keep_truth: bool,
 ) -> Result<LaserScan, InstrumentError> {
     check_laser(cfg, scene)?;
-    let noise = RangeNoise::new(
-        cfg.range_noise_mm,
-        cfg.incidence_noise_gain,
-        cfg.grazing_dropout_deg,
-        cfg.outlier_fraction,
-        cfg.outlier_range_mm,
-    );
+    let noise = range_noise(cfg);
     let mut clouds: [Vec<DVec3>; 3] = Default::default();
     let mut truth: [Vec<PointTruth>; 3] = Default::default();
     let mut rays = 0usize;
@@ -184,6 +178,47 @@ fn scan(
         clouds,
         truth,
         rays,
+    })
+}
+
+fn range_noise(cfg: &LaserArm) -> RangeNoise {
+    RangeNoise::new(
+        cfg.range_noise_mm,
+        cfg.incidence_noise_gain,
+        cfg.grazing_dropout_deg,
+        cfg.outlier_fraction,
+        cfg.outlier_range_mm,
+    )
+}
+
+/// For the Cramér–Rao bound: each point of a scan kept with its truth, how far off its surface
+/// the noise puts it (1σ, mm), where the point lies on the phalanx of its own cloud and is no
+/// outlier; None for the neighbours' strips and the outliers. `frame` is the scan's.
+pub fn laser_point_sigmas(
+    cfg: &LaserArm,
+    frame: &InstrumentFrame,
+    scan: &LaserScan,
+) -> [Vec<Option<f64>>; 3] {
+    let noise = range_noise(cfg);
+    std::array::from_fn(|j| {
+        scan.clouds[j]
+            .iter()
+            .zip(&scan.truth[j])
+            .map(|(p, t)| {
+                if t.body.index() != j {
+                    return None;
+                }
+                let dir = (t.hit - t.viewpoint).normalize();
+                noise.normal_sigma_mm(
+                    t.hit,
+                    dir,
+                    t.normal,
+                    frame.to_base(*p),
+                    1.0,
+                    cfg.resolution_mm,
+                )
+            })
+            .collect()
     })
 }
 

@@ -16,13 +16,18 @@ mod scene;
 mod white_light;
 
 pub use acquire::{
-    ColouredCloud, LabelledClouds, LaserRun, WhiteLightRun, acquire_laser, acquire_laser_clouds,
-    acquire_white_light, acquire_white_light_clouds, laser_frame, white_light_rig,
+    ColouredCloud, LabelledClouds, LaserRun, LaserSigmas, WhiteLightRun, WhiteLightSigmas,
+    acquire_laser, acquire_laser_clouds, acquire_laser_sigmas, acquire_white_light,
+    acquire_white_light_clouds, acquire_white_light_sigmas, laser_frame, white_light_rig,
 };
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
 pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
-pub use laser::{LaserScan, PointTruth, check_laser, scan_laser, scan_laser_points};
+pub use laser::{
+    LaserScan, PointTruth, check_laser, laser_point_sigmas, scan_laser, scan_laser_points,
+};
 pub use link::{LinkBody, LinkFrame, Links, as_built_mesh};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
-pub use white_light::{ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points};
+pub use white_light::{
+    ColourScan, WhiteLightRig, scan_white_light, scan_white_light_points, white_light_point_sigmas,
+};

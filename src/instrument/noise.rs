@@ -70,9 +70,37 @@ impl RangeNoise {
         if u < self.outlier_fraction {
             return Some(point + dir * (o * self.outlier_range_mm));
         }
+        Some(point + dir * (self.ray_sigma(cos) * z))
+    }
+
+    /// 1σ along the ray at an incidence of cosine `cos`, mm.
+    fn ray_sigma(&self, cos: f64) -> f64 {
         let tan2 = (1.0 - cos * cos) / (cos * cos).max(1e-12);
-        let sigma = self.sigma_mm * (1.0 + self.incidence_gain * tan2.min(100.0));
-        Some(point + dir * (sigma * z))
+        self.sigma_mm * (1.0 + self.incidence_gain * tan2.min(100.0))
+    }
+
+    /// What a return seen along unit `dir` on a surface of normal `normal` is off its surface,
+    /// 1σ, mm, unless it is an outlier: the noise along the ray (times `scale`, the white
+    /// light's depth factor) projected on the normal, and a quantisation step's `resolution_mm`
+    /// (uniform in each coordinate, variance step²/12 along any direction). None for a return
+    /// `measured` farther from `point` than six of its standard deviations: an outlier, which
+    /// carries no information about the surface.
+    pub fn normal_sigma_mm(
+        &self,
+        point: DVec3,
+        dir: DVec3,
+        normal: DVec3,
+        measured: DVec3,
+        scale: f64,
+        resolution_mm: f64,
+    ) -> Option<f64> {
+        let cos = (-dir.dot(normal)).clamp(0.0, 1.0);
+        let along = self.ray_sigma(cos) * scale;
+        let q2 = resolution_mm * resolution_mm / 12.0;
+        if (measured - point).length() > 6.0 * (along * along + 3.0 * q2).sqrt() {
+            return None;
+        }
+        Some(((along * cos).powi(2) + q2).sqrt())
     }
 }
 

@@ -170,13 +170,7 @@ fn scan(
             });
         }
     }
-    let noise = RangeNoise::new(
-        cfg.range_noise_mm,
-        cfg.incidence_noise_gain,
-        cfg.grazing_dropout_deg,
-        cfg.outlier_fraction,
-        cfg.outlier_range_mm,
-    );
+    let noise = range_noise(cfg);
     let wd = cfg.working_distance_mm;
     let f = &rig.frame;
     // Region of interest: the finger's bounding box projected on the image plane (z = wd in
@@ -391,6 +385,48 @@ fn scan(
         });
     }
     Ok(out)
+}
+
+fn range_noise(cfg: &WhiteLight) -> RangeNoise {
+    RangeNoise::new(
+        cfg.range_noise_mm,
+        cfg.incidence_noise_gain,
+        cfg.grazing_dropout_deg,
+        cfg.outlier_fraction,
+        cfg.outlier_range_mm,
+    )
+}
+
+/// For the Cramér–Rao bound: each point of a scan kept with its truth, the phalanx it lies on
+/// and how far off that surface the noise puts it (1σ, mm: the range noise along camera 1's
+/// ray, grown with the depth squared as the triangulation grows it, on the normal, and the
+/// quantisation); None for the other bodies, the background and the outliers.
+pub fn white_light_point_sigmas(
+    cfg: &WhiteLight,
+    rig: &WhiteLightRig,
+    scan: &ColourScan,
+) -> Vec<Option<(crate::Phalanx, f64)>> {
+    let noise = range_noise(cfg);
+    scan.points
+        .iter()
+        .zip(&scan.truth)
+        .map(|(p, t)| {
+            let phalanx = *crate::Phalanx::ALL.get(t.body.index())?;
+            let ray = t.hit - t.viewpoint;
+            let scale = (ray.length() / cfg.working_distance_mm).powi(2);
+            let measured = rig.frame.to_base(*p);
+            noise
+                .normal_sigma_mm(
+                    t.hit,
+                    ray.normalize(),
+                    t.normal,
+                    measured,
+                    scale,
+                    cfg.resolution_mm,
+                )
+                .map(|s| (phalanx, s))
+        })
+        .collect()
 }
 
 #[cfg(test)]

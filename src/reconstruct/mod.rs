@@ -21,8 +21,8 @@ pub use error::ReconstructError;
 pub use estimate::{PoseEstimate, estimate_angles};
 pub use fit::{
     CylinderFit, Eq9, FingerFit, FitDiagnostics, FitSettings, FittedAxis, View, fit_cylinder,
-    fit_finger, fit_phalanx, minimax_direction_2d, minimax_direction_2d_brute_force,
-    phalanx_direction, residuals, width_2d,
+    fit_finger, fit_phalanx, joint_angle_bound, minimax_direction_2d,
+    minimax_direction_2d_brute_force, phalanx_direction, residuals, width_2d,
 };
 pub use nominal::NominalFinger;
 pub use pipeline::{Pipeline, PoseReconstruction, SplitSummary, SweepReconstruction};

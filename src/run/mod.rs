@@ -18,6 +18,7 @@
 //! ```
 
 mod acquire;
+mod bound;
 mod budget;
 mod error;
 mod external;
@@ -26,10 +27,12 @@ mod trial;
 
 pub use crate::Influence;
 pub use acquire::{Acquisitions, ScannerRun, acquire};
+pub use bound::scanner_bounds;
 pub use budget::{budget_arms, budget_of, budget_terms, not_modelled};
 pub use error::RunError;
 pub use external::ExternalReconstructor;
 pub use nominal::{NominalTruth, nominal_truth, truth_deg};
+pub use trial::summarize_study;
 
 use rayon::prelude::*;
 

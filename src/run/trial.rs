@@ -3,9 +3,10 @@
 
 use super::nominal::nominal_truth;
 use super::{Run, RunError};
+use crate::scenario::Scenario;
 use crate::study::{
-    StudyOutcome, StudyPlan, StudySummary, TrialRecord, TrialSink, drive_study, summarize,
-    trial_seed,
+    StudyOutcome, StudyPlan, StudySummary, TrialRecord, TrialSink, drive_study, efficiency,
+    summarize, trial_seed,
 };
 
 impl Run<'_> {
@@ -37,8 +38,19 @@ impl Run<'_> {
             }
         };
         let StudyOutcome { records, adaptive } = drive_study(plan, prior, sink, &|i| run.trial(i))?;
-        let mut summary = summarize(self.scenario, &records);
+        let mut summary = summarize_study(self.scenario, &records);
         summary.adaptive = adaptive;
         Ok(summary)
     }
+}
+
+/// The summary of a study of `s` from its `records` (`study::summarize`), with the scanners'
+/// efficiency against the Jacobian bound of trial 0's run (`scanner_bounds`; left out if that
+/// run cannot be made). The same for any thread count, sharding or resumption.
+pub fn summarize_study(s: &Scenario, records: &[TrialRecord]) -> StudySummary {
+    let mut summary = summarize(s, records);
+    if let Ok(bounds) = super::scanner_bounds(s) {
+        summary.cramer_rao.jacobian = Some(efficiency(&summary.poses, &bounds));
+    }
+    summary
 }

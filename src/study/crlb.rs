@@ -1,5 +1,9 @@
-//! The Cramér–Rao lower bound beside the laser's measured spread.
+//! The Cramér–Rao lower bound beside the scanners' measured spread: from the fit's own
+//! Jacobian at one run's solution, per pose (`run::scanner_bounds`, both scanners: correct for
+//! the white light's partial arcs), and in closed form for the laser, as a check of the
+//! all-round case.
 //!
+//! The closed form:
 //! A line of N points spread evenly over a length L, each off by independent noise σ across
 //! it, has a direction uncertainty of at least √12·σ/(L·√N): the positions along it have
 //! variance L²/12. On a cylinder whose points cover the whole circumference, a point's radial
@@ -16,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::trial::TrialRecord;
 use crate::scenario::Scenario;
-use crate::{PerPhalanx, Phalanx};
+use crate::{PerPhalanx, PerSource, Phalanx};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CramerRaoPhalanx {
@@ -33,6 +37,59 @@ pub struct CramerRao {
     pub bound: String,
     pub range_noise_mm: f64,
     pub laser: PerPhalanx<Option<CramerRaoPhalanx>>,
+    /// The bound from the fit's Jacobian, per scanner and phalanx (the inclinometer: none).
+    #[serde(default)]
+    pub jacobian: Option<PerSource<PerPhalanx<Option<Efficiency>>>>,
+}
+
+/// Per scanner and pose, the Jacobian bound's variance of each joint angle, deg² (None where
+/// the pose has none; the inclinometer's list is empty).
+pub type PoseBounds = PerSource<Vec<Option<PerPhalanx<Option<f64>>>>>;
+
+/// A scanner's spread beside its Jacobian bound, over the poses that have both.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Efficiency {
+    /// Root of the mean over the poses of the bound's variance, degrees.
+    pub bound_deg: f64,
+    /// Root of the mean over the same poses of each pose's error variance over the trials,
+    /// degrees.
+    pub measured_std_dev_deg: f64,
+    /// Measured over bound: 1 for an efficient estimator, above for one that loses
+    /// information (a robust loss, unweighted points of unequal noise, a wrong model).
+    pub efficiency: f64,
+    /// Poses pooled.
+    pub poses: usize,
+}
+
+/// Each scanner's efficiency: the per-pose spreads of `poses` (a study's, with at least two
+/// trials) against `bounds`.
+pub fn efficiency(
+    poses: &[super::summary::PoseStats],
+    bounds: &PoseBounds,
+) -> PerSource<PerPhalanx<Option<Efficiency>>> {
+    PerSource::from_fn(|src| {
+        PerPhalanx::from_fn(|p| {
+            let (mut bound, mut measured, mut n) = (0.0, 0.0, 0usize);
+            for (k, pose) in poses.iter().enumerate() {
+                let b = bounds[src].get(k).copied().flatten().and_then(|b| b[p]);
+                let d = pose.error_deg[src][p].as_ref().filter(|d| d.n >= 2);
+                if let (Some(b), Some(d)) = (b, d) {
+                    bound += b;
+                    measured += d.std_dev * d.std_dev;
+                    n += 1;
+                }
+            }
+            (n > 0).then(|| {
+                let (b, m) = ((bound / n as f64).sqrt(), (measured / n as f64).sqrt());
+                Efficiency {
+                    bound_deg: b,
+                    measured_std_dev_deg: m,
+                    efficiency: m / b,
+                    poses: n,
+                }
+            })
+        })
+    })
 }
 
 /// The bound and the measured spread over `records` (successful trials, in trial order).
@@ -101,5 +158,6 @@ pub fn cramer_rao(s: &Scenario, records: &[&TrialRecord]) -> CramerRao {
         bound: "√24·σ/(L·√N) per axis (full circumference), variances of the two axes added".into(),
         range_noise_mm: sigma,
         laser,
+        jacobian: None,
     }
 }

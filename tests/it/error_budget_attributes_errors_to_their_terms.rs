@@ -184,3 +184,73 @@ fn an_inclinometer_offset_and_its_loading_each_appear_in_their_own_term_pose_by_
     // The loading must be visible for the test to mean anything.
     assert!(largest > 0.02, "the 30 g sensor moves no joint: {largest}°");
 }
+
+#[test]
+fn on_white_noise_alone_each_scanner_spreads_as_its_jacobian_bound_says() {
+    use digitus::study::{MemorySink, StudyMode, StudyPlan};
+    use digitus::{PerPhalanx, Phalanx};
+    // The ideal finger seen with white range noise and nothing else: every other term off,
+    // no outliers, no placement jitter, no neighbours' strips in the laser's clouds and no
+    // mixed-colour pixels in the white light's (both put points of one body in another's fit).
+    let mut s = digitus::scenario::load_file(&root().join("scenarios/ci/ideal.toml")).unwrap();
+    for t in Influence::ALL {
+        if !matches!(t, Influence::LaserNoise | Influence::WhiteLightNoise) {
+            t.switch_off(&mut s);
+        }
+    }
+    let (l, w) = (&mut s.instruments.laser, &mut s.instruments.white_light);
+    (
+        l.outlier_fraction,
+        l.frame_jitter_deg,
+        l.frame_jitter_mm,
+        l.hinge_band_mm,
+    ) = (0.0, 0.0, 0.0, 0.0);
+    (
+        w.outlier_fraction,
+        w.frame_jitter_deg,
+        w.frame_jitter_mm,
+        w.edge_band_px,
+    ) = (0.0, 0.0, 0.0, 0.0);
+    let plan = StudyPlan {
+        mode: StudyMode::Fixed { trials: 48 },
+        shard: None,
+    };
+    let summary = Run::new(&s)
+        .study(&plan, Vec::new(), &MemorySink::new())
+        .unwrap();
+    let cr = &summary.cramer_rao;
+    let jac = cr.jacobian.as_ref().expect("a Jacobian bound");
+    // Each pose's spread over 48 trials is uncertain by about 1/√(2·47) ≈ 10 %, six poses
+    // pooled by about 4 %: the bands below are the expected efficiencies widened by three of
+    // those standard errors.
+    let within = |src: Source, lo: f64, hi: f64| {
+        for p in Phalanx::ALL {
+            let e = jac[src][p].unwrap_or_else(|| panic!("{src} {p}: no efficiency"));
+            assert!(
+                (lo..=hi).contains(&e.efficiency),
+                "{src} {p}: spread {:.5}° over the bound {:.5}° is {:.3}, expected {lo}–{hi}",
+                e.measured_std_dev_deg,
+                e.bound_deg,
+                e.efficiency
+            );
+        }
+    };
+    // The laser sees each phalanx all round: its fit is efficient (1.0, less sampling).
+    within(Source::Laser, 0.88, 1.3);
+    // The white light's partial arcs are fitted without weights: the limb points at grazing
+    // incidence, whose noise is two to three times the rest's, carry most of the lateral
+    // information, so the unweighted fit loses up to 40 % on this bound (1.2–1.4 measured).
+    within(Source::WhiteLight, 1.0, 1.55);
+    // The closed form for points all round a cylinder, with the range noise at normal
+    // incidence (every point's noise off the surface is at least that), is below the laser's
+    // Jacobian bound.
+    let closed: PerPhalanx<f64> = cr.laser.map(|c| c.expect("a closed-form bound").bound_deg);
+    for p in Phalanx::ALL {
+        let j = jac[Source::Laser][p].unwrap().bound_deg;
+        assert!(
+            j >= closed[p],
+            "laser {p}: Jacobian bound {j} below the closed form {}",
+            closed[p]
+        );
+    }
+}

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::cylinder::{CylinderFit, start_phalanx};
 use super::loss::RobustLoss;
-use super::three_cylinders::{Axes, FitSetup, V3, plane_normal, solve};
+use super::three_cylinders::{Axes, FitSetup, V3, chain_bound, plane_normal, solve};
 use super::tube::tube_distance;
 use crate::reconstruct::error::ReconstructError;
 use crate::reconstruct::nominal::NominalFinger;
@@ -108,6 +108,35 @@ fn v(p: &[f64; 3]) -> V3 {
 
 fn robust_sigma(res: impl Iterator<Item = f64>) -> f64 {
     super::cylinder::robust_sigma(res.collect())
+}
+
+/// The Cramér–Rao bound of one pose's joint angles at the fitted `axes`, from the points on
+/// each phalanx (mm, the axes' frame) and each point's noise off its surface (1σ, mm): the
+/// information the fit's own residual (the point-to-tube distance) carries about the
+/// constrained finger (coplanar axes, continuous hinges). The variances (deg²) of the proximal
+/// axis's in-plane direction and of the medial and distal joint angles; None if the points
+/// leave the finger undetermined. It is not part of the reconstruction: what each point's
+/// noise is, the caller knows from the instrument.
+pub fn joint_angle_bound(
+    points: [&[[f64; 3]]; 3],
+    sigma_mm: [&[f64]; 3],
+    axes: &[FittedAxis; 3],
+    finger: &NominalFinger,
+) -> Option<[f64; 3]> {
+    let pts: [Vec<V3>; 3] = points.map(|c| c.iter().map(|p| V3::from(*p)).collect());
+    let a = Axes {
+        hinge: axes.each_ref().map(|f| V3::from(f.start_mm)),
+        dir: axes.each_ref().map(|f| V3::from(f.direction).normalize()),
+    };
+    chain_bound(
+        [&pts[0], &pts[1], &pts[2]],
+        sigma_mm,
+        &a,
+        finger.length_mm,
+        finger.radius_mm,
+    )
+    // rad² to deg².
+    .map(|v| v.map(|r| r * (180.0 / std::f64::consts::PI).powi(2)))
 }
 
 /// Fits the finger to one pose's phalanx clouds, seeing only the clouds and the nominal

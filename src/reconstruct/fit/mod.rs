@@ -16,7 +16,9 @@ mod three_cylinders;
 mod tube;
 
 pub use cylinder::{CylinderFit, fit_cylinder, fit_phalanx, residuals};
-pub use finger::{FingerFit, FitDiagnostics, FitSettings, FittedAxis, View, fit_finger};
+pub use finger::{
+    FingerFit, FitDiagnostics, FitSettings, FittedAxis, View, fit_finger, joint_angle_bound,
+};
 pub use minimax::{
     Eq9, minimax_direction_2d, minimax_direction_2d_brute_force, phalanx_direction, width_2d,
 };

@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
 use super::loss::RobustLoss;
 use super::solver::{NormalProblem, accumulate, condition_number, minimise, symmetrise};
-use super::tube::{Lanes, Tube, cost_sum, normal_sums};
+use super::tube::{Lanes, Tube, cost_sum, normal_sums, tube_point};
 use crate::reconstruct::error::ReconstructError;
 use crate::scenario::FitMethod;
 
@@ -428,6 +428,70 @@ fn solve_once(
         termination: report.termination.to_string(),
         condition_number: condition_number(&report.jtj),
     })
+}
+
+/// The Cramér–Rao bound of the constrained finger at `axes`: the information of points with
+/// independent Gaussian noise off their tubes (`sigma_mm`, 1σ each) about the chain's eight
+/// parameters (base hinge, plane normal, three in-plane angles: the constraints the fit
+/// imposes, by construction), through each point's tube residual gradient (the fit's own
+/// residual) at `axes`. Returns the variances (rad²) of the proximal axis's in-plane angle and
+/// of the medial and distal joint angles (differences of the in-plane angles, exact in the
+/// chain); None if the points leave a parameter undetermined.
+pub(crate) fn chain_bound(
+    points: [&[V3]; 3],
+    sigma_mm: [&[f64]; 3],
+    axes: &Axes,
+    length: [f64; 3],
+    radius: [f64; 3],
+) -> Option<[f64; 3]> {
+    let param = Param::new(FitMethod::Chain, axes, length);
+    let n = param.len();
+    let x = vec![0.0; n];
+    let at = param.axes(&x);
+    // ∂(hinge_j, dir_j)/∂x by central differences of the small axis map.
+    let mut g: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(6, n));
+    let mut xp = x.clone();
+    const H: f64 = 1e-6;
+    for k in 0..n {
+        xp[k] = H;
+        let plus = param.axes(&xp);
+        xp[k] = -H;
+        let minus = param.axes(&xp);
+        xp[k] = 0.0;
+        for j in 0..3 {
+            let dh = (plus.hinge[j] - minus.hinge[j]) / (2.0 * H);
+            let dd = (plus.dir[j] - minus.dir[j]) / (2.0 * H);
+            for a in 0..3 {
+                g[j][(a, k)] = dh[a];
+                g[j][(3 + a, k)] = dd[a];
+            }
+        }
+    }
+    let mut fisher = DMatrix::zeros(n, n);
+    for j in 0..3 {
+        let mut m = nalgebra::Matrix6::<f64>::zeros();
+        for (p, s) in points[j].iter().zip(sigma_mm[j]) {
+            let (_, grad) = tube_point(
+                p.x,
+                p.y,
+                p.z,
+                &at.hinge[j],
+                &at.dir[j],
+                length[j],
+                radius[j],
+            );
+            let v = nalgebra::Vector6::from_column_slice(&grad);
+            m += v * v.transpose() / (s * s);
+        }
+        fisher += g[j].transpose() * m * &g[j];
+    }
+    let c = fisher.cholesky()?.inverse();
+    let var = [
+        c[(5, 5)],
+        c[(5, 5)] + c[(6, 6)] - 2.0 * c[(5, 6)],
+        c[(6, 6)] + c[(7, 7)] - 2.0 * c[(6, 7)],
+    ];
+    var.iter().all(|v| v.is_finite() && *v > 0.0).then_some(var)
 }
 
 #[cfg(test)]

@@ -144,7 +144,7 @@ fn rim_point(a: &AxialPoint, l: f64) -> (f64, f64, f64) {
 /// gradient −n (hinge) and −t·n (direction), n the unit radial direction and t the position
 /// along the axis. Beyond a hinge it is the distance to the tube's rim, signed as the radial
 /// part (a gauge: residual and gradient flip together, the least-squares model is the same).
-#[cfg(test)]
+/// The lane kernels are tested against it; the Cramér–Rao bound takes its gradients.
 pub(crate) fn tube_point(
     px: f64,
     py: f64,
