@@ -594,10 +594,16 @@ pub struct Inclinometer {
     /// Misalignment of one mounting on the phalanx, 1σ.
     pub misalignment_deg: f64,
     /// A fixed offset of each mounting's reading (the seat of the sensor's base on that
-    /// phalanx), added to every reading on it; none by default.
+    /// phalanx), added to every reading on it; none by default (and then not written, so
+    /// that a scenario without the key rewrites to itself).
+    #[serde(skip_serializing_if = "no_offsets")]
     pub mounting_offset_deg: crate::PerPhalanx<f64>,
     /// Resolution of the reading.
     pub resolution_deg: f64,
+}
+
+fn no_offsets(o: &crate::PerPhalanx<f64>) -> bool {
+    o.iter().all(|(_, v)| *v == 0.0)
 }
 
 impl Default for Inclinometer {
