@@ -89,6 +89,7 @@ fn bench(c: &mut Criterion) {
             settings,
             view: View::Partial,
             paints: &s.instruments.white_light.colours,
+            weighting: digitus::reconstruct::Weighting::Equal,
         };
         g.throughput(Throughput::Elements(wl_points));
         g.bench_function(format!("white_light_{wl_points}_pose_{method:?}"), |b| {
@@ -100,7 +101,18 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(
             format!("white_light_{wl_points}_fit_only_{method:?}"),
-            |b| b.iter(|| fit_finger(&split, &finger, &settings.fit, View::Partial).unwrap()),
+            |b| {
+                b.iter(|| {
+                    fit_finger(
+                        &split,
+                        &finger,
+                        &settings.fit,
+                        View::Partial,
+                        &digitus::reconstruct::Weighting::Equal,
+                    )
+                    .unwrap()
+                })
+            },
         );
         // The laser pose with the scenario's own purge settings.
         let mut laser_settings = ReconstructSettings::from(&s.reconstruct);
@@ -120,7 +132,16 @@ fn bench(c: &mut Criterion) {
         let n: usize = split.clouds.iter().map(Vec::len).sum();
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("laser_pose_{n}_fit_only_{method:?}"), |b| {
-            b.iter(|| fit_finger(&split, &finger, &laser_settings.fit, View::Complete).unwrap())
+            b.iter(|| {
+                fit_finger(
+                    &split,
+                    &finger,
+                    &laser_settings.fit,
+                    View::Complete,
+                    &digitus::reconstruct::Weighting::Equal,
+                )
+                .unwrap()
+            })
         });
     }
     g.finish();

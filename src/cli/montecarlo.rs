@@ -246,7 +246,8 @@ fn table(summary: &StudySummary) -> String {
         "std dev °",
         "2.5–97.5 % °",
         "CRLB, all round °",
-        "CRLB, Jacobian °",
+        "CRLB, fit's points °",
+        "CRLB, every point °",
         "efficiency",
     ]);
     for (source, e) in summary.error_deg.iter() {
@@ -273,6 +274,7 @@ fn table(summary: &StudySummary) -> String {
             }
             row.push(cell(crlb));
             row.push(cell(jacobian.map(|j| j.bound_deg)));
+            row.push(cell(jacobian.and_then(|j| j.cloud_bound_deg)));
             row.push(
                 jacobian
                     .map(|j| format!("{:.2}", j.efficiency))

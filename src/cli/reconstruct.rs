@@ -11,7 +11,7 @@ use digitus::Scanner;
 use digitus::exchange::{
     AxisDocument, PlyCloud, PoseDocument, ReconstructDocument, read_ply, to_sorted_json_pretty,
 };
-use digitus::reconstruct::{NominalFinger, Pipeline, PoseCloud, PoseReconstruction, View};
+use digitus::reconstruct::{Pipeline, PoseCloud, PoseReconstruction};
 use digitus::scenario::FitMethod;
 use digitus::{PerPhalanx, Phalanx};
 
@@ -80,15 +80,7 @@ pub(crate) fn run(a: Args) -> Result<(), Failure> {
     }
     let instrument = a.instrument;
     let inputs = inputs(&a, instrument)?;
-    let pipeline = Pipeline {
-        finger: NominalFinger::from_scenario(&s),
-        settings: (&s.reconstruct).into(),
-        view: match instrument {
-            Scanner::Laser => View::Complete,
-            Scanner::WhiteLight => View::Partial,
-        },
-        paints: &s.instruments.white_light.colours,
-    };
+    let pipeline = Pipeline::for_scanner(&s, instrument);
     // Unreadable files become failed poses; the readable ones go through the pipeline together,
     // so that the first of them is the proximal reference.
     let mut readable: Vec<PoseCloud> = Vec::new();

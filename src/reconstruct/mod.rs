@@ -20,8 +20,8 @@ pub use angles::{SweepAngles, sweep_angles, sweep_angles_of};
 pub use error::ReconstructError;
 pub use estimate::{PoseEstimate, estimate_angles};
 pub use fit::{
-    CylinderFit, Eq9, FingerFit, FitDiagnostics, FitSettings, FittedAxis, View, fit_cylinder,
-    fit_finger, fit_phalanx, joint_angle_bound, minimax_direction_2d,
+    CylinderFit, Eq9, FingerFit, FitDiagnostics, FitSettings, FittedAxis, PointNoise, View,
+    Weighting, fit_cylinder, fit_finger, fit_phalanx, joint_angle_bound, minimax_direction_2d,
     minimax_direction_2d_brute_force, phalanx_direction, residuals, width_2d,
 };
 pub use nominal::NominalFinger;

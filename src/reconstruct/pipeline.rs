@@ -6,11 +6,13 @@ use rayon::prelude::*;
 
 use super::angles::{SweepAngles, sweep_angles};
 use super::error::ReconstructError;
-use super::fit::{FingerFit, View, fit_finger};
+use super::fit::{FingerFit, PointNoise, View, Weighting, fit_finger};
 use super::nominal::NominalFinger;
 use super::pose_cloud::PoseCloud;
 use super::settings::ReconstructSettings;
 use super::split::{PhalanxClouds, split_by_colour, split_labelled};
+use crate::Scanner;
+use crate::scenario::{PointWeights, Scenario};
 
 /// What the pipeline needs besides the clouds.
 #[derive(Clone, Debug)]
@@ -20,6 +22,7 @@ pub struct Pipeline<'a> {
     pub view: View,
     /// Paints of the colour classes: proximal, medial, distal, then any others (base, table).
     pub paints: &'a [[u8; 3]],
+    pub weighting: Weighting,
 }
 
 /// One pose's outcome: the split clouds' bookkeeping and the fit, or the error.
@@ -47,7 +50,38 @@ pub struct SweepReconstruction {
     pub angles: Option<SweepAngles>,
 }
 
-impl Pipeline<'_> {
+impl<'a> Pipeline<'a> {
+    /// The pipeline a scenario sets up for one scanner's clouds: its nominal finger and
+    /// `[reconstruct]` settings, the scanner's view (all round, or one side), the white
+    /// light's paints, and with `point_weights = "noise_model"` the scanner's declared noise
+    /// (the white light's: its first camera is the rays' origin; the laser arm's passes each
+    /// have their own, so its points stay equal).
+    pub fn for_scanner(s: &'a Scenario, scanner: Scanner) -> Pipeline<'a> {
+        let wl = &s.instruments.white_light;
+        let weighting = match (s.reconstruct.point_weights, scanner) {
+            (PointWeights::NoiseModel, Scanner::WhiteLight) => Weighting::Noise(PointNoise {
+                // The rig's frame has its origin midway between the cameras, x along the
+                // baseline (`instrument::WhiteLightRig`); camera 1 casts the rays.
+                viewpoint_mm: [-0.5 * wl.baseline_mm, 0.0, 0.0],
+                range_noise_mm: wl.range_noise_mm,
+                incidence_gain: wl.incidence_noise_gain,
+                reference_depth_mm: wl.working_distance_mm,
+                resolution_mm: wl.resolution_mm,
+            }),
+            _ => Weighting::Equal,
+        };
+        Pipeline {
+            finger: NominalFinger::from_scenario(s),
+            settings: (&s.reconstruct).into(),
+            view: match scanner {
+                Scanner::Laser => View::Complete,
+                Scanner::WhiteLight => View::Partial,
+            },
+            paints: &wl.colours,
+            weighting,
+        }
+    }
+
     /// Purge and split one pose's cloud.
     pub fn split(&self, cloud: &PoseCloud) -> Result<PhalanxClouds, ReconstructError> {
         match cloud {
@@ -73,7 +107,13 @@ impl Pipeline<'_> {
                     relabelled: split.relabelled,
                     other: split.other,
                 }),
-                fit: fit_finger(&split, &self.finger, &self.settings.fit, self.view),
+                fit: fit_finger(
+                    &split,
+                    &self.finger,
+                    &self.settings.fit,
+                    self.view,
+                    &self.weighting,
+                ),
             },
         }
     }

@@ -3,18 +3,31 @@
 //! and at each pose's solution the information of the points about the constrained finger
 //! (`reconstruct::joint_angle_bound`). Correct for the white light's partial arcs, where the
 //! closed form for points all round a cylinder (`study/crlb.rs`) is too optimistic.
+//!
+//! Two point sets, two bounds: the points the fit was given (after the pipeline's purge and
+//! split: what the fit's efficiency is measured against), and every point the instrument
+//! returned from each phalanx's surface (what the pipeline's clean-up costs before the fit).
+//! The white light's purge drops most of the points near the silhouettes, where the surface
+//! turns away from the camera and neighbouring pixels land far apart in depth: the points
+//! that carry the most information across the view.
+
+use std::collections::HashMap;
 
 use super::RunError;
 use crate::instrument::{Links, acquire_laser_sigmas, acquire_white_light_sigmas};
-use crate::reconstruct::{NominalFinger, Pipeline, PoseCloud, View, joint_angle_bound};
+use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, joint_angle_bound};
 use crate::scenario::Scenario;
-use crate::study::{PoseBounds, trial_seed};
-use crate::{PerPhalanx, PerSource, Phalanx};
+use crate::study::{ScannerBounds, trial_seed};
+use crate::{PerPhalanx, PerSource, Phalanx, Scanner};
 
-/// Per scanner and pose, the bound's variances (deg²) of the joint angles of trial 0's run
+/// Per phalanx, points (mm) with their σ off the surface (mm).
+type Surface = [Vec<([f64; 3], f64)>; 3];
+
+/// Per scanner and pose, the bounds' variances (deg²) of the joint angles of trial 0's run
 /// (the proximal one: its axis now and in the reference pose, the first bounded, added; none
-/// at the reference itself, where the angle is zero by definition).
-pub fn scanner_bounds(s: &Scenario) -> Result<PoseBounds, RunError> {
+/// at the reference itself, where the angle is zero by definition), over the fit's points and
+/// over all the surface's.
+pub fn scanner_bounds(s: &Scenario) -> Result<ScannerBounds, RunError> {
     let seed = trial_seed(s.seed, 0);
     let links = Links::from_scenario(s, seed);
     let (laser, white_light) = rayon::join(
@@ -22,78 +35,113 @@ pub fn scanner_bounds(s: &Scenario) -> Result<PoseBounds, RunError> {
         || acquire_white_light_sigmas(s, seed, &links),
     );
     let finger = NominalFinger::from_scenario(s);
-    let paints = s.instruments.white_light.colours;
-    let laser_pipeline = Pipeline {
-        finger,
-        settings: (&s.reconstruct).into(),
-        view: View::Complete,
-        paints: &paints,
-    };
-    let wl_pipeline = Pipeline {
-        view: View::Partial,
-        ..laser_pipeline.clone()
-    };
 
-    let (clouds, sigmas): (Vec<_>, Vec<_>) = laser?.into_iter().unzip();
-    let clouds: Vec<PoseCloud> = clouds.into_iter().map(PoseCloud::Labelled).collect();
-    let fits = laser_pipeline.sweep(&clouds);
-    let laser = clouds
-        .iter()
-        .zip(&sigmas)
-        .zip(&fits.poses)
-        .map(|((cloud, sig), pose)| {
-            let (PoseCloud::Labelled(c), Ok(fit)) = (cloud, &pose.fit) else {
-                return None;
-            };
-            let on = |j: usize| -> (Vec<[f64; 3]>, Vec<f64>) {
+    let (clouds, laser_surface): (Vec<PoseCloud>, Vec<Surface>) = laser?
+        .into_iter()
+        .map(|(c, sig)| {
+            let surface = std::array::from_fn(|j| {
                 c[j].iter()
                     .zip(&sig[j])
                     .filter_map(|(p, s)| s.map(|s| (*p, s)))
-                    .unzip()
-            };
-            bound_of([on(0), on(1), on(2)], &fit.axes, &finger)
+                    .collect()
+            });
+            (PoseCloud::Labelled(c), surface)
         })
-        .collect();
-
-    let (clouds, sigmas): (Vec<_>, Vec<_>) = white_light?.into_iter().unzip();
-    let clouds: Vec<PoseCloud> = clouds
+        .unzip();
+    let laser = pose_bounds(
+        &Pipeline::for_scanner(s, Scanner::Laser),
+        &clouds,
+        &laser_surface,
+        &finger,
+    );
+    let (clouds, wl_surface): (Vec<PoseCloud>, Vec<Surface>) = white_light?
         .into_iter()
-        .map(|(points, colours)| PoseCloud::Coloured { points, colours })
-        .collect();
-    let fits = wl_pipeline.sweep(&clouds);
-    let white_light = clouds
-        .iter()
-        .zip(&sigmas)
-        .zip(&fits.poses)
-        .map(|((cloud, sig), pose)| {
-            let (PoseCloud::Coloured { points, .. }, Ok(fit)) = (cloud, &pose.fit) else {
-                return None;
-            };
-            let on = |p: Phalanx| -> (Vec<[f64; 3]>, Vec<f64>) {
+        .map(|((points, colours), sig)| {
+            let surface = Phalanx::ALL.map(|q| {
                 points
                     .iter()
-                    .zip(sig)
-                    .filter_map(|(x, s)| s.filter(|(q, _)| *q == p).map(|(_, s)| (*x, s)))
-                    .unzip()
-            };
-            bound_of(Phalanx::ALL.map(on), &fit.axes, &finger)
+                    .zip(&sig)
+                    .filter_map(|(x, s)| s.filter(|(b, _)| *b == q).map(|(_, s)| (*x, s)))
+                    .collect()
+            });
+            (PoseCloud::Coloured { points, colours }, surface)
         })
-        .collect();
-    Ok(PerSource {
-        laser: joints(laser),
-        white_light: joints(white_light),
-        inclinometer: Vec::new(),
+        .unzip();
+    let white_light = pose_bounds(
+        &Pipeline::for_scanner(s, Scanner::WhiteLight),
+        &clouds,
+        &wl_surface,
+        &finger,
+    );
+    let [laser_fit, laser_cloud] = laser;
+    let [wl_fit, wl_cloud] = white_light;
+    Ok(ScannerBounds {
+        fit: PerSource {
+            laser: laser_fit,
+            white_light: wl_fit,
+            inclinometer: Vec::new(),
+        },
+        cloud: PerSource {
+            laser: laser_cloud,
+            white_light: wl_cloud,
+            inclinometer: Vec::new(),
+        },
     })
 }
 
+/// One scanner's sweep: the joints' bound variances per pose over the fit's points (the
+/// pipeline's split of the pose's cloud, each point on its own phalanx's surface) and over
+/// all the surface's points, at the pipeline's fitted axes.
+fn pose_bounds(
+    pipeline: &Pipeline<'_>,
+    clouds: &[PoseCloud],
+    surface: &[Surface],
+    finger: &NominalFinger,
+) -> [Vec<Option<PerPhalanx<Option<f64>>>>; 2] {
+    let fits = pipeline.sweep(clouds);
+    let (mut fit, mut all) = (Vec::new(), Vec::new());
+    for ((cloud, surface), pose) in clouds.iter().zip(surface).zip(&fits.poses) {
+        let Ok(f) = &pose.fit else {
+            fit.push(None);
+            all.push(None);
+            continue;
+        };
+        all.push(bound_of(
+            surface.each_ref().map(|s| s.as_slice()),
+            &f.axes,
+            finger,
+        ));
+        // The split copies the points bit for bit: each kept point finds its σ by its bits.
+        // A point of another body, or an outlier, has none and stays out, as above.
+        let fitted: Option<Surface> = pipeline.split(cloud).ok().map(|split| {
+            std::array::from_fn(|j| {
+                let sigma: HashMap<[u64; 3], f64> = surface[j]
+                    .iter()
+                    .map(|(p, s)| (p.map(f64::to_bits), *s))
+                    .collect();
+                split.clouds[j]
+                    .iter()
+                    .filter_map(|p| sigma.get(&p.map(f64::to_bits)).map(|s| (*p, *s)))
+                    .collect()
+            })
+        });
+        fit.push(
+            fitted.and_then(|c| bound_of(c.each_ref().map(|s| s.as_slice()), &f.axes, finger)),
+        );
+    }
+    [joints(fit), joints(all)]
+}
+
 fn bound_of(
-    on: [(Vec<[f64; 3]>, Vec<f64>); 3],
-    axes: &[crate::reconstruct::FittedAxis; 3],
+    on: [&[([f64; 3], f64)]; 3],
+    axes: &[FittedAxis; 3],
     finger: &NominalFinger,
 ) -> Option<[f64; 3]> {
+    let points: [Vec<[f64; 3]>; 3] = on.map(|c| c.iter().map(|(p, _)| *p).collect());
+    let sigma: [Vec<f64>; 3] = on.map(|c| c.iter().map(|(_, s)| *s).collect());
     joint_angle_bound(
-        [&on[0].0, &on[1].0, &on[2].0],
-        [&on[0].1, &on[1].1, &on[2].1],
+        [&points[0], &points[1], &points[2]],
+        [&sigma[0], &sigma[1], &sigma[2]],
         axes,
         finger,
     )

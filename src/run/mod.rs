@@ -38,7 +38,7 @@ use rayon::prelude::*;
 
 use crate::exchange::{Geometry, to_sorted_json};
 use crate::instrument::Links;
-use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, View, estimate_angles};
+use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, estimate_angles};
 use crate::report::{RunScene, ScannerScene};
 use crate::scenario::Scenario;
 use crate::score::{RunReport, SourceSweep, inclinometer_sweep, report_from};
@@ -136,18 +136,8 @@ impl<'a> Run<'a> {
             },
         );
         let (acquisitions, nominal) = (acquired?, nominal?);
-        let finger = NominalFinger::from_scenario(s);
-        let paints = s.instruments.white_light.colours;
-        let laser_pipeline = Pipeline {
-            finger,
-            settings: (&s.reconstruct).into(),
-            view: View::Complete,
-            paints: &paints,
-        };
-        let wl_pipeline = Pipeline {
-            view: View::Partial,
-            ..laser_pipeline.clone()
-        };
+        let laser_pipeline = Pipeline::for_scanner(s, Scanner::Laser);
+        let wl_pipeline = Pipeline::for_scanner(s, Scanner::WhiteLight);
         let a = &acquisitions;
         let (laser, white_light) = match self.reconstructor {
             None => (

@@ -20,7 +20,7 @@ pub use load::{
 pub use model::{
     Actuator, Antagonist, AsBuilt, Base, FitMethod, Flat, Inclinometer, Instruments, Joint, Joints,
     LaserArm, LinkAxis, LinkMesh, LossKind, Phalanges, PhalanxGeometry, PhysicsSettings, PinFit,
-    Reconstruction, Scenario, Sweep, Table, Variation, WhiteLight,
+    PointWeights, Reconstruction, Scenario, Sweep, Table, Variation, WhiteLight,
 };
 pub use rewrite::rewrite;
 pub use study::{

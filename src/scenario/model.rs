@@ -661,6 +661,26 @@ pub enum LossKind {
     Cauchy,
 }
 
+/// How the finger fit weighs its points.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PointWeights {
+    /// Every point alike, as the paper fits.
+    #[default]
+    Equal,
+    /// Each point by 1/σ² of the instrument's declared noise model at its depth and its
+    /// incidence on a first, equal-weight fit, then fitted again. Needs the rays' origin in the
+    /// cloud's frame: the white light's (its first camera); the laser arm's passes each have
+    /// their own, which its clouds do not carry, so the laser stays equal.
+    NoiseModel,
+}
+
+impl PointWeights {
+    pub fn is_equal(&self) -> bool {
+        *self == PointWeights::Equal
+    }
+}
+
 /// The reconstruction (paper §3.2–3.3): what the pipeline does with the clouds. None of this
 /// is truth; every default is a choice of this implementation (the paper publishes no
 /// weights or thresholds) unless a source is given.
@@ -678,6 +698,9 @@ pub struct Reconstruction {
     /// to all of a pose's points seeing the same error (1 = a 0.01 mm hinge gap costs as much
     /// as 0.01 mm of misfit at every point).
     pub constraint_weight: f64,
+    /// `equal` (default, the paper's) or `noise_model`.
+    #[serde(skip_serializing_if = "PointWeights::is_equal")]
+    pub point_weights: PointWeights,
     /// Radius-outlier purge: a point needs `purge_min_neighbours` others within this radius.
     pub purge_radius_mm: f64,
     pub purge_min_neighbours: usize,
@@ -700,6 +723,7 @@ impl Default for Reconstruction {
             loss: LossKind::Cauchy,
             loss_scale_sigmas: 3.0,
             constraint_weight: 1.0,
+            point_weights: PointWeights::Equal,
             purge_radius_mm: 0.6,
             purge_min_neighbours: 3,
             vote_radius_mm: 0.8,

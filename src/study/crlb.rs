@@ -46,11 +46,25 @@ pub struct CramerRao {
 /// the pose has none; the inclinometer's list is empty).
 pub type PoseBounds = PerSource<Vec<Option<PerPhalanx<Option<f64>>>>>;
 
+/// The Jacobian bounds of one run: over the points the fit was given (after the pipeline's
+/// purge and split), and over every point the instrument returned from the surfaces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScannerBounds {
+    pub fit: PoseBounds,
+    pub cloud: PoseBounds,
+}
+
 /// A scanner's spread beside its Jacobian bound, over the poses that have both.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Efficiency {
-    /// Root of the mean over the poses of the bound's variance, degrees.
+    /// Root of the mean over the poses of the bound's variance, degrees: the bound of the
+    /// points the fit was given.
     pub bound_deg: f64,
+    /// The same over every point the instrument returned from the phalanges' surfaces (the
+    /// purge and split left aside): above `bound_deg`'s information by what the pipeline's
+    /// clean-up drops (None in summaries written before it was reported).
+    #[serde(default)]
+    pub cloud_bound_deg: Option<f64>,
     /// Root of the mean over the same poses of each pose's error variance over the trials,
     /// degrees.
     pub measured_std_dev_deg: f64,
@@ -62,19 +76,20 @@ pub struct Efficiency {
 }
 
 /// Each scanner's efficiency: the per-pose spreads of `poses` (a study's, with at least two
-/// trials) against `bounds`.
+/// trials) against the fit's bounds of `bounds`, with the cloud's bound over the same poses.
 pub fn efficiency(
     poses: &[super::summary::PoseStats],
-    bounds: &PoseBounds,
+    bounds: &ScannerBounds,
 ) -> PerSource<PerPhalanx<Option<Efficiency>>> {
     PerSource::from_fn(|src| {
         PerPhalanx::from_fn(|p| {
-            let (mut bound, mut measured, mut n) = (0.0, 0.0, 0usize);
+            let at = |b: &PoseBounds, k: usize| b[src].get(k).copied().flatten().and_then(|b| b[p]);
+            let (mut bound, mut cloud, mut measured, mut n) = (0.0, Some(0.0), 0.0, 0usize);
             for (k, pose) in poses.iter().enumerate() {
-                let b = bounds[src].get(k).copied().flatten().and_then(|b| b[p]);
                 let d = pose.error_deg[src][p].as_ref().filter(|d| d.n >= 2);
-                if let (Some(b), Some(d)) = (b, d) {
+                if let (Some(b), Some(d)) = (at(&bounds.fit, k), d) {
                     bound += b;
+                    cloud = cloud.zip(at(&bounds.cloud, k)).map(|(c, b)| c + b);
                     measured += d.std_dev * d.std_dev;
                     n += 1;
                 }
@@ -83,6 +98,7 @@ pub fn efficiency(
                 let (b, m) = ((bound / n as f64).sqrt(), (measured / n as f64).sqrt());
                 Efficiency {
                     bound_deg: b,
+                    cloud_bound_deg: cloud.map(|c| (c / n as f64).sqrt()),
                     measured_std_dev_deg: m,
                     efficiency: m / b,
                     poses: n,

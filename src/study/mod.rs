@@ -26,7 +26,9 @@ pub use budget::{
     ArmError, Budget, BudgetArms, BudgetStudy, Declared, PhalanxBudget, PoseBudget, TermBudget,
     budget,
 };
-pub use crlb::{CramerRao, CramerRaoPhalanx, Efficiency, PoseBounds, cramer_rao, efficiency};
+pub use crlb::{
+    CramerRao, CramerRaoPhalanx, Efficiency, PoseBounds, ScannerBounds, cramer_rao, efficiency,
+};
 pub use distribution::{Distribution, distribution, quantile};
 pub use driver::{MemorySink, Shard, StudyMode, StudyOutcome, StudyPlan, TrialSink, drive_study};
 pub use error::StudyError;

@@ -262,7 +262,14 @@ fn pin_errors(offset: [f64; 2]) -> Vec<([f64; 2], [f64; 2], [f64; 2])> {
                 relabelled: 0,
                 other: 0,
             };
-            let fit = fit_finger(&clouds, &finger, &settings, View::Complete).unwrap();
+            let fit = fit_finger(
+                &clouds,
+                &finger,
+                &settings,
+                View::Complete,
+                &digitus::reconstruct::Weighting::Equal,
+            )
+            .unwrap();
             assert_eq!(fit.diagnostics.band_points_removed, 0);
             let d = fit.directions().map(DVec3::from_array);
             let inplane = |a: DVec3, b: DVec3| a.cross(b).z.atan2(a.dot(b));

@@ -39,6 +39,7 @@ fn a_bad_laser_pose_fails_alone() {
         settings: (&s.reconstruct).into(),
         view: View::Complete,
         paints: &[],
+        weighting: digitus::reconstruct::Weighting::Equal,
     };
     let poses: Vec<PoseCloud> = clouds.into_iter().map(PoseCloud::Labelled).collect();
     let sweep = pipeline.sweep(&poses);
@@ -140,6 +141,7 @@ fn an_empty_colour_class_fails_its_white_light_pose_alone() {
         settings: (&s.reconstruct).into(),
         view: View::Partial,
         paints: &paints,
+        weighting: digitus::reconstruct::Weighting::Equal,
     };
     let sweep = pipeline.sweep(&poses);
     assert_eq!(

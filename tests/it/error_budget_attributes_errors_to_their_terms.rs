@@ -190,8 +190,11 @@ fn on_white_noise_alone_each_scanner_spreads_as_its_jacobian_bound_says() {
     use digitus::study::{MemorySink, StudyMode, StudyPlan};
     use digitus::{PerPhalanx, Phalanx};
     // The ideal finger seen with white range noise and nothing else: every other term off,
-    // no outliers, no placement jitter, no neighbours' strips in the laser's clouds and no
-    // mixed-colour pixels in the white light's (both put points of one body in another's fit).
+    // no outliers, no placement jitter, no neighbours' strips in the laser's clouds, no
+    // mixed-colour pixels in the white light's (both put points of one body in another's fit),
+    // and no quantisation: rounding to a grid is not white noise (a point's in-plane rounding is
+    // the same in every trial, a bias the spread does not see, so the bound, which counts it as
+    // noise, would sit above what the trials spread).
     let mut s = digitus::scenario::load_file(&root().join("scenarios/ci/ideal.toml")).unwrap();
     for t in Influence::ALL {
         if !matches!(t, Influence::LaserNoise | Influence::WhiteLightNoise) {
@@ -204,13 +207,15 @@ fn on_white_noise_alone_each_scanner_spreads_as_its_jacobian_bound_says() {
         l.frame_jitter_deg,
         l.frame_jitter_mm,
         l.hinge_band_mm,
-    ) = (0.0, 0.0, 0.0, 0.0);
+        l.resolution_mm,
+    ) = (0.0, 0.0, 0.0, 0.0, 0.0);
     (
         w.outlier_fraction,
         w.frame_jitter_deg,
         w.frame_jitter_mm,
         w.edge_band_px,
-    ) = (0.0, 0.0, 0.0, 0.0);
+        w.resolution_mm,
+    ) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let plan = StudyPlan {
         mode: StudyMode::Fixed { trials: 48 },
         shard: None,
@@ -221,26 +226,45 @@ fn on_white_noise_alone_each_scanner_spreads_as_its_jacobian_bound_says() {
     let cr = &summary.cramer_rao;
     let jac = cr.jacobian.as_ref().expect("a Jacobian bound");
     // Each pose's spread over 48 trials is uncertain by about 1/√(2·47) ≈ 10 %, six poses
-    // pooled by about 4 %: the bands below are the expected efficiencies widened by three of
-    // those standard errors.
-    let within = |src: Source, lo: f64, hi: f64| {
+    // pooled by about 4 %: an efficient fit lies within 1.0–1.3 up to three of those.
+    let within = |src: Source| {
         for p in Phalanx::ALL {
             let e = jac[src][p].unwrap_or_else(|| panic!("{src} {p}: no efficiency"));
+            let se = e.efficiency / (2.0 * 47.0 * e.poses as f64).sqrt();
+            let (lo, hi) = (1.0 - 3.0 * se, 1.3 + 3.0 * se);
             assert!(
                 (lo..=hi).contains(&e.efficiency),
-                "{src} {p}: spread {:.5}° over the bound {:.5}° is {:.3}, expected {lo}–{hi}",
+                "{src} {p}: spread {:.5}° over the bound {:.5}° is {:.3}, expected 1.0–1.3 ± 3 × {se:.3}",
                 e.measured_std_dev_deg,
                 e.bound_deg,
                 e.efficiency
             );
+            // Every point the instrument returned carries at least the information of those
+            // the fit was given.
+            let cloud = e.cloud_bound_deg.expect("the bound of every point");
+            assert!(
+                cloud <= e.bound_deg * (1.0 + 1e-9),
+                "{src} {p}: every point's bound {cloud} above the fit's points' {}",
+                e.bound_deg
+            );
         }
     };
-    // The laser sees each phalanx all round: its fit is efficient (1.0, less sampling).
-    within(Source::Laser, 0.88, 1.3);
-    // The white light's partial arcs are fitted without weights: the limb points at grazing
-    // incidence, whose noise is two to three times the rest's, carry most of the lateral
-    // information, so the unweighted fit loses up to 40 % on this bound (1.2–1.4 measured).
-    within(Source::WhiteLight, 1.0, 1.55);
+    // The laser sees each phalanx all round, the white light one side of it; both fits use
+    // their points as well as the bound says points can be used.
+    within(Source::Laser);
+    within(Source::WhiteLight);
+    // What the white light's purge costs: its isolated points are mostly those near the
+    // silhouettes (neighbouring pixels land far apart in depth where the surface turns away),
+    // the ones that carry the most information across the view. Measured: a quarter of the
+    // precision every point would allow.
+    for p in Phalanx::ALL {
+        let e = jac[Source::WhiteLight][p].unwrap();
+        let lost = e.bound_deg / e.cloud_bound_deg.unwrap();
+        assert!(
+            lost > 1.1,
+            "white light {p}: the purge costs only {lost:.3}"
+        );
+    }
     // The closed form for points all round a cylinder, with the range noise at normal
     // incidence (every point's noise off the surface is at least that), is below the laser's
     // Jacobian bound.

@@ -58,6 +58,7 @@ fn angles(clouds: [[Vec<[f64; 3]>; 3]; 2], method: FitMethod) -> [f64; 3] {
         settings: (&s).into(),
         view: View::Complete,
         paints: &[],
+        weighting: digitus::reconstruct::Weighting::Equal,
     };
     let poses = clouds.map(PoseCloud::Labelled);
     let sweep = pipeline.sweep(&poses);

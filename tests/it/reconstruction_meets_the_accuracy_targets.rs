@@ -70,7 +70,14 @@ fn laser_angles_within_a_tenth_of_a_degree_rms() {
         let clouds = scan.clouds_mm();
         let settings = ReconstructSettings::from(&s.reconstruct);
         let split = split_labelled(&clouds, &settings.split).unwrap();
-        fit_finger(&split, &finger, &settings.fit, View::Complete).unwrap()
+        fit_finger(
+            &split,
+            &finger,
+            &settings.fit,
+            View::Complete,
+            &digitus::reconstruct::Weighting::Equal,
+        )
+        .unwrap()
     });
 }
 
@@ -89,6 +96,13 @@ fn white_light_angles_within_half_a_degree_rms() {
             &settings.split,
         )
         .unwrap();
-        fit_finger(&split, &finger, &settings.fit, View::Partial).unwrap()
+        fit_finger(
+            &split,
+            &finger,
+            &settings.fit,
+            View::Partial,
+            &digitus::reconstruct::Weighting::Equal,
+        )
+        .unwrap()
     });
 }

@@ -82,6 +82,7 @@ fn reconstruction_is_identical_on_one_and_two_threads() {
         settings: (&s.reconstruct).into(),
         view: View::Complete,
         paints: &[],
+        weighting: digitus::reconstruct::Weighting::Equal,
     };
     let bits = |n: usize| {
         on_threads(n, || {

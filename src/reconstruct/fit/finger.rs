@@ -14,8 +14,11 @@ use serde::Serialize;
 
 use super::cylinder::{CylinderFit, start_phalanx};
 use super::loss::RobustLoss;
-use super::three_cylinders::{Axes, FitSetup, V3, chain_bound, plane_normal, solve};
+use super::three_cylinders::{
+    Axes, FitSetup, V3, chain_bound, plane_normal, solve, solve_weighted,
+};
 use super::tube::tube_distance;
+use super::weights::{Weighting, residual_scales};
 use crate::reconstruct::error::ReconstructError;
 use crate::reconstruct::nominal::NominalFinger;
 use crate::reconstruct::split::PhalanxClouds;
@@ -139,13 +142,14 @@ pub fn joint_angle_bound(
     .map(|v| v.map(|r| r * (180.0 / std::f64::consts::PI).powi(2)))
 }
 
-/// Fits the finger to one pose's phalanx clouds, seeing only the clouds and the nominal
-/// radii and lengths.
+/// Fits the finger to one pose's phalanx clouds, seeing only the clouds, the nominal radii
+/// and lengths, and with `Weighting::Noise` the instrument's declared noise model.
 pub fn fit_finger(
     clouds: &PhalanxClouds,
     finger: &NominalFinger,
     settings: &FitSettings,
     view: View,
+    weighting: &Weighting,
 ) -> Result<FingerFit, ReconstructError> {
     // Each cylinder alone, from its minimax direction.
     let mut starts: Vec<(CylinderFit, Vec<bool>, Vec<f64>)> = Vec::with_capacity(3);
@@ -233,7 +237,23 @@ pub fn fit_finger(
         }),
         constraint_weight: settings.constraint_weight,
     };
-    let solved = solve([&used[0][..], &used[1][..], &used[2][..]], &start, &setup)?;
+    let points = [&used[0][..], &used[1][..], &used[2][..]];
+    let mut solved = solve(points, &start, &setup)?;
+    if let Weighting::Noise(noise) = weighting {
+        // Each point's σ at its depth and incidence on the equal-weight fit, then the fit
+        // again from there. One round: the incidences move with the axes by far less than
+        // the weights' own uncertainty.
+        let scales: [Vec<f64>; 3] =
+            std::array::from_fn(|j| residual_scales(points[j], &solved.axes, j, noise));
+        let first = solved.evaluations;
+        solved = solve_weighted(
+            points,
+            [&scales[0][..], &scales[1][..], &scales[2][..]],
+            &solved.axes,
+            &setup,
+        )?;
+        solved.evaluations += first;
+    }
     let a = solved.axes;
 
     // The residuals alone (`tube_distance` is `tube_residual`'s residual without the

@@ -138,6 +138,40 @@ impl Param {
     }
 }
 
+/// The step of the axis map's central differences.
+const AXIS_STEP: f64 = 1e-6;
+
+impl Param {
+    /// ∂(hinge_j, dir_j)/∂x for each phalanx (6 × n each), by central differences of the axis
+    /// map; `also(k, plus, minus)` sees the axes at x ± the step in parameter k.
+    fn axis_derivatives(
+        &self,
+        x: &[f64],
+        mut also: impl FnMut(usize, &Axes, &Axes),
+    ) -> [DMatrix<f64>; 3] {
+        let n = self.len();
+        let mut g: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(6, n));
+        let mut xp = x.to_vec();
+        for k in 0..n {
+            xp[k] = x[k] + AXIS_STEP;
+            let plus = self.axes(&xp);
+            xp[k] = x[k] - AXIS_STEP;
+            let minus = self.axes(&xp);
+            xp[k] = x[k];
+            for j in 0..3 {
+                let dh = (plus.hinge[j] - minus.hinge[j]) / (2.0 * AXIS_STEP);
+                let dd = (plus.dir[j] - minus.dir[j]) / (2.0 * AXIS_STEP);
+                for a in 0..3 {
+                    g[j][(a, k)] = dh[a];
+                    g[j][(3 + a, k)] = dd[a];
+                }
+            }
+            also(k, &plus, &minus);
+        }
+        g
+    }
+}
+
 /// The normal of the plane that best holds three directions (the eigenvector of Σ d dᵀ with the
 /// smallest eigenvalue). For a straight finger it is any perpendicular of the common axis.
 pub(crate) fn plane_normal(dirs: &[V3]) -> V3 {
@@ -204,31 +238,15 @@ impl Problem<'_> {
     /// map, and the same for the penalties.
     fn axis_derivatives(&self, x: &[f64]) -> ([DMatrix<f64>; 3], DMatrix<f64>) {
         let n = self.param.len();
-        let mut g: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(6, n));
         let mut gp = DMatrix::zeros(PENALTIES, n);
-        let mut xp = x.to_vec();
-        const H: f64 = 1e-6;
-        for k in 0..n {
-            xp[k] = x[k] + H;
-            let plus = self.param.axes(&xp);
-            xp[k] = x[k] - H;
-            let minus = self.param.axes(&xp);
-            xp[k] = x[k];
-            for j in 0..3 {
-                let dh = (plus.hinge[j] - minus.hinge[j]) / (2.0 * H);
-                let dd = (plus.dir[j] - minus.dir[j]) / (2.0 * H);
-                for a in 0..3 {
-                    g[j][(a, k)] = dh[a];
-                    g[j][(3 + a, k)] = dd[a];
-                }
-            }
+        let g = self.param.axis_derivatives(x, |k, plus, minus| {
             if self.penalty > 0.0 {
-                let (pp, pm) = (self.penalties(&plus), self.penalties(&minus));
+                let (pp, pm) = (self.penalties(plus), self.penalties(minus));
                 for r in 0..PENALTIES {
-                    gp[(r, k)] = (pp[r] - pm[r]) / (2.0 * H);
+                    gp[(r, k)] = (pp[r] - pm[r]) / (2.0 * AXIS_STEP);
                 }
             }
-        }
+        });
         (g, gp)
     }
 
@@ -364,26 +382,56 @@ pub(crate) struct FitSetup {
 /// 3 000-point one left 13.5.
 const COARSE_POINTS: usize = 10000;
 
-/// Fits the three cylinders from `start`.
+/// Fits the three cylinders from `start`, every point alike.
 pub(crate) fn solve(
     clouds: [&[V3]; 3],
     start: &Axes,
     setup: &FitSetup,
 ) -> Result<Solved, ReconstructError> {
+    solve_with(clouds, None, start, setup)
+}
+
+/// Fits the three cylinders from `start`, each point's residual multiplied by its scale
+/// (`scales`, one per point: σ_ref/σ of that point, weighted least squares).
+pub(crate) fn solve_weighted(
+    clouds: [&[V3]; 3],
+    scales: [&[f64]; 3],
+    start: &Axes,
+    setup: &FitSetup,
+) -> Result<Solved, ReconstructError> {
+    solve_with(clouds, Some(scales), start, setup)
+}
+
+fn solve_with(
+    clouds: [&[V3]; 3],
+    scales: Option<[&[f64]; 3]>,
+    start: &Axes,
+    setup: &FitSetup,
+) -> Result<Solved, ReconstructError> {
     let total: usize = clouds.iter().map(|c| c.len()).sum();
     if total <= 3 * COARSE_POINTS {
-        return solve_once(clouds, start, setup);
+        return solve_once(clouds, scales, start, setup);
     }
     let stride = total.div_ceil(COARSE_POINTS);
     let sub: [Vec<V3>; 3] = clouds.map(|c| c.iter().step_by(stride).copied().collect());
-    let coarse = solve_once([&sub[0], &sub[1], &sub[2]], start, setup)?;
-    let mut fine = solve_once(clouds, &coarse.axes, setup)?;
+    let sub_scales: Option<[Vec<f64>; 3]> =
+        scales.map(|s| s.map(|c| c.iter().step_by(stride).copied().collect()));
+    let coarse = solve_once(
+        [&sub[0], &sub[1], &sub[2]],
+        sub_scales
+            .as_ref()
+            .map(|s| [&s[0][..], &s[1][..], &s[2][..]]),
+        start,
+        setup,
+    )?;
+    let mut fine = solve_once(clouds, scales, &coarse.axes, setup)?;
     fine.evaluations += coarse.evaluations;
     Ok(fine)
 }
 
 fn solve_once(
     clouds: [&[V3]; 3],
+    scales: Option<[&[f64]; 3]>,
     start: &Axes,
     setup: &FitSetup,
 ) -> Result<Solved, ReconstructError> {
@@ -394,7 +442,10 @@ fn solve_once(
         FitMethod::Paper => setup.constraint_weight * (total as f64).sqrt(),
         FitMethod::Chain => 0.0,
     };
-    let lanes = clouds.map(Lanes::new);
+    let lanes: [Lanes; 3] = match scales {
+        None => clouds.map(Lanes::new),
+        Some(s) => std::array::from_fn(|j| Lanes::weighted(clouds[j], s[j])),
+    };
     let problem = Problem {
         clouds: [&lanes[0], &lanes[1], &lanes[2]],
         radius: setup.radius,
@@ -449,24 +500,7 @@ pub(crate) fn chain_bound(
     let x = vec![0.0; n];
     let at = param.axes(&x);
     // ∂(hinge_j, dir_j)/∂x by central differences of the small axis map.
-    let mut g: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(6, n));
-    let mut xp = x.clone();
-    const H: f64 = 1e-6;
-    for k in 0..n {
-        xp[k] = H;
-        let plus = param.axes(&xp);
-        xp[k] = -H;
-        let minus = param.axes(&xp);
-        xp[k] = 0.0;
-        for j in 0..3 {
-            let dh = (plus.hinge[j] - minus.hinge[j]) / (2.0 * H);
-            let dd = (plus.dir[j] - minus.dir[j]) / (2.0 * H);
-            for a in 0..3 {
-                g[j][(a, k)] = dh[a];
-                g[j][(3 + a, k)] = dd[a];
-            }
-        }
-    }
+    let g = param.axis_derivatives(&x, |_, _, _| {});
     let mut fisher = DMatrix::zeros(n, n);
     for j in 0..3 {
         let mut m = nalgebra::Matrix6::<f64>::zeros();

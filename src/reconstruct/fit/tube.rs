@@ -27,12 +27,15 @@ pub(crate) const LANES: usize = 4;
 pub(crate) type F = f64x4;
 
 /// A cloud laid out by coordinate, in groups of [`LANES`] points; the last group's padding
-/// lanes are masked out.
+/// lanes are masked out. A weighted cloud also holds each point's residual scale (σ_ref/σ of
+/// that point: weighted least squares as the plain kind on scaled residuals).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Lanes {
     x: Vec<F>,
     y: Vec<F>,
     z: Vec<F>,
+    /// Empty for an unweighted cloud.
+    s: Vec<F>,
     len: usize,
 }
 
@@ -43,6 +46,7 @@ impl Lanes {
             x: Vec::with_capacity(groups),
             y: Vec::with_capacity(groups),
             z: Vec::with_capacity(groups),
+            s: Vec::new(),
             len: points.len(),
         };
         for chunk in points.chunks(LANES) {
@@ -60,8 +64,35 @@ impl Lanes {
         out
     }
 
+    /// `points` with each residual multiplied by its `scale` (one per point, the padding lanes
+    /// 0).
+    pub(crate) fn weighted(points: &[V3], scale: &[f64]) -> Lanes {
+        assert_eq!(points.len(), scale.len(), "one scale per point");
+        let mut out = Lanes::new(points);
+        out.s = scale
+            .chunks(LANES)
+            .map(|c| F::new(std::array::from_fn(|k| c.get(k).copied().unwrap_or(0.0))))
+            .collect();
+        out
+    }
+
     pub(crate) fn len(&self) -> usize {
         self.len
+    }
+
+    fn is_weighted(&self) -> bool {
+        !self.s.is_empty()
+    }
+
+    /// Calls `f(x, y, z, mask, scale)` for each group in order, as [`Lanes::for_each_group`];
+    /// `scale` is the points' residual scales (a weighted cloud only).
+    #[inline(always)]
+    fn for_each_scaled_group(&self, mut f: impl FnMut(F, F, F, Option<F>, F)) {
+        let mut g = 0;
+        self.for_each_group(|x, y, z, mask| {
+            f(x, y, z, mask, self.s[g]);
+            g += 1;
+        });
     }
 
     /// Calls `f(x, y, z, mask)` for each group in order; `mask` is None for a full group and
@@ -470,12 +501,7 @@ fn sums_with<const COST: bool>(
     let mut m = [F::ZERO; 21];
     let mut v = [F::ZERO; 6];
     let mut cost = CostLanes::new(loss);
-    cloud.for_each_group(|x, y, z, mask| {
-        let Group { e, g } = group(x, y, z, &lanes);
-        let (e, g) = match mask {
-            None => (e, g),
-            Some(_) => (masked(e, mask), g.map(|gq| masked(gq, mask))),
-        };
+    let mut add = |e: F, g: [F; 6]| {
         if COST {
             cost.add(e);
         }
@@ -489,7 +515,26 @@ fn sums_with<const COST: bool>(
                 idx += 1;
             }
         }
-    });
+    };
+    let masked_group = |x, y, z, mask: Option<F>| {
+        let Group { e, g } = group(x, y, z, &lanes);
+        match mask {
+            None => (e, g),
+            Some(_) => (masked(e, mask), g.map(|gq| masked(gq, mask))),
+        }
+    };
+    if cloud.is_weighted() {
+        // The padding lanes' scale is 0: they add nothing.
+        cloud.for_each_scaled_group(|x, y, z, mask, s| {
+            let (e, g) = masked_group(x, y, z, mask);
+            add(e * s, g.map(|gq| gq * s));
+        });
+    } else {
+        cloud.for_each_group(|x, y, z, mask| {
+            let (e, g) = masked_group(x, y, z, mask);
+            add(e, g);
+        });
+    }
     TubeSums {
         m: m.map(|s| s.reduce_add()),
         v: v.map(|s| s.reduce_add()),
@@ -502,9 +547,15 @@ fn sums_with<const COST: bool>(
 pub(crate) fn cost_sum(cloud: &Lanes, tube: &Tube, loss: RobustLoss) -> f64 {
     let lanes = TubeLanes::new(tube);
     let mut cost = CostLanes::new(loss);
-    cloud.for_each_group(|x, y, z, mask| {
-        cost.add(masked(group_distance(x, y, z, &lanes), mask));
-    });
+    if cloud.is_weighted() {
+        cloud.for_each_scaled_group(|x, y, z, mask, s| {
+            cost.add(masked(group_distance(x, y, z, &lanes), mask) * s);
+        });
+    } else {
+        cloud.for_each_group(|x, y, z, mask| {
+            cost.add(masked(group_distance(x, y, z, &lanes), mask));
+        });
+    }
     cost.total()
 }
 
@@ -583,7 +634,8 @@ mod tests {
 
     #[test]
     fn lane_sums_equal_point_by_point_sums_to_rounding() {
-        // Every cloud size mod LANES (the padding must add nothing), every loss.
+        // Every cloud size mod LANES (the padding must add nothing), every loss, unweighted and
+        // weighted (each residual and gradient scaled by its point's scale).
         let tube = Tube {
             hinge: V3::new(1.0, -2.0, 0.5),
             dir: V3::new(0.8, 0.5, -0.2).normalize(),
@@ -592,48 +644,54 @@ mod tests {
         };
         for n in [1, 2, 3, 4, 5, 7, 1001] {
             let pts = scattered(n, &tube);
-            let lanes = Lanes::new(&pts);
-            assert_eq!(lanes.len(), n);
-            for kind in [LossKind::Squared, LossKind::Huber, LossKind::Cauchy] {
-                let loss = RobustLoss { kind, scale: 0.05 };
-                let mut m = [0.0; 21];
-                let mut v = [0.0; 6];
-                let mut cost = CostSum::new(loss);
-                for p in &pts {
-                    let (e, gh, gd) = tube_residual(p, &tube.hinge, &tube.dir, 20.0, 4.0);
-                    cost.add(e);
-                    let w = loss.weight(e);
-                    let g = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
-                    let mut idx = 0;
-                    for r in 0..6 {
-                        v[r] += w * g[r] * e;
-                        for c in r..6 {
-                            m[idx] += w * g[r] * g[c];
-                            idx += 1;
+            let scales: Vec<f64> = (0..n).map(|i| 0.3 + (i % 7) as f64 * 0.25).collect();
+            for (lanes, scale) in [
+                (Lanes::new(&pts), vec![1.0; n]),
+                (Lanes::weighted(&pts, &scales), scales.clone()),
+            ] {
+                assert_eq!(lanes.len(), n);
+                for kind in [LossKind::Squared, LossKind::Huber, LossKind::Cauchy] {
+                    let loss = RobustLoss { kind, scale: 0.05 };
+                    let mut m = [0.0; 21];
+                    let mut v = [0.0; 6];
+                    let mut cost = CostSum::new(loss);
+                    for (p, s) in pts.iter().zip(&scale) {
+                        let (e, gh, gd) = tube_residual(p, &tube.hinge, &tube.dir, 20.0, 4.0);
+                        let (e, gh, gd) = (e * s, gh * *s, gd * *s);
+                        cost.add(e);
+                        let w = loss.weight(e);
+                        let g = [gh.x, gh.y, gh.z, gd.x, gd.y, gd.z];
+                        let mut idx = 0;
+                        for r in 0..6 {
+                            v[r] += w * g[r] * e;
+                            for c in r..6 {
+                                m[idx] += w * g[r] * g[c];
+                                idx += 1;
+                            }
                         }
                     }
+                    let with = normal_sums::<true>(&lanes, &tube, loss);
+                    let without = normal_sums::<false>(&lanes, &tube, loss);
+                    let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+                    let big = m.iter().chain(&v).fold(1.0f64, |a, b| a.max(b.abs()));
+                    for i in 0..21 {
+                        assert!(close(with.m[i], m[i], big), "n {n} {kind:?} m{i}");
+                        assert_eq!(with.m[i], without.m[i]);
+                    }
+                    for i in 0..6 {
+                        assert!(close(with.v[i], v[i], big), "n {n} {kind:?} v{i}");
+                        assert_eq!(with.v[i], without.v[i]);
+                    }
+                    assert!(without.cost.is_nan());
+                    assert!(
+                        close(with.cost, cost.total(), cost.total().abs().max(1e-300)),
+                        "n {n} {kind:?}: cost {} vs {}",
+                        with.cost,
+                        cost.total()
+                    );
+                    // The cost pass sums exactly as the normal-equation pass does.
+                    assert_eq!(cost_sum(&lanes, &tube, loss), with.cost, "n {n} {kind:?}");
                 }
-                let with = normal_sums::<true>(&lanes, &tube, loss);
-                let without = normal_sums::<false>(&lanes, &tube, loss);
-                let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
-                let big = m.iter().chain(&v).fold(1.0f64, |a, b| a.max(b.abs()));
-                for i in 0..21 {
-                    assert!(close(with.m[i], m[i], big), "n {n} {kind:?} m{i}");
-                    assert_eq!(with.m[i], without.m[i]);
-                }
-                for i in 0..6 {
-                    assert!(close(with.v[i], v[i], big), "n {n} {kind:?} v{i}");
-                    assert_eq!(with.v[i], without.v[i]);
-                }
-                assert!(without.cost.is_nan());
-                assert!(
-                    close(with.cost, cost.total(), cost.total().abs().max(1e-300)),
-                    "n {n} {kind:?}: cost {} vs {}",
-                    with.cost,
-                    cost.total()
-                );
-                // The cost pass sums exactly as the normal-equation pass does.
-                assert_eq!(cost_sum(&lanes, &tube, loss), with.cost, "n {n} {kind:?}");
             }
         }
     }
