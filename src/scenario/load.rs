@@ -363,7 +363,7 @@ fn load_text(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
 
 fn syntax_error(text: &str, file: &Path, e: &toml::de::Error) -> ScenarioError {
     let span = e.span().unwrap_or(0..0);
-    let (line, column) = line_column(text, span.start);
+    let (mut line, mut column) = line_column(text, span.start);
     let mut key = key_at(text, &span).unwrap_or_default();
     let message = e.message().trim().to_string();
     // An unknown field is reported on the unknown key itself; name it in full.
@@ -400,6 +400,22 @@ fn syntax_error(text: &str, file: &Path, e: &toml::de::Error) -> ScenarioError {
         } else {
             format!("{key}.{field}")
         };
+    }
+    // A map keyed by an enum and flattened into its table (`[gates.budget]`'s terms) reports a
+    // key it does not know at the table, not at the key: find the key below the table.
+    if let Some(variant) = message
+        .strip_prefix("unknown variant `")
+        .and_then(|rest| rest.split('`').next())
+    {
+        let full = if key.is_empty() {
+            variant.to_string()
+        } else {
+            format!("{key}.{variant}")
+        };
+        if let Some(at) = key_span(text, &full) {
+            (line, column) = line_column(text, at.start);
+            key = full;
+        }
     }
     if key.is_empty() {
         key = "<document>".to_string();
@@ -443,6 +459,23 @@ fn span_of_key(text: &str, key: &str) -> Option<Range<usize>> {
         }
     }
     best
+}
+
+/// The span of the last key of a dotted path (`gates.budget.as_built`: the `as_built` the text
+/// writes, in a header or a dotted key), if the text has that path.
+fn key_span(text: &str, key: &str) -> Option<Range<usize>> {
+    let root = parse_document(text)?;
+    let mut node: &Spanned<DeValue> = &root;
+    let mut span = None;
+    for part in key.split('.') {
+        let DeValue::Table(table) = node.get_ref() else {
+            return None;
+        };
+        let (k, v) = table.iter().find(|(k, _)| k.get_ref() == part)?;
+        span = Some(k.span());
+        node = v;
+    }
+    span
 }
 
 /// The whole document as one spanned table value, recovering from syntax errors.

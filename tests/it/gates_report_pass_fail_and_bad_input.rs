@@ -105,26 +105,34 @@ fn budget_gates_bound_each_term_and_refuse_unknown_terms() {
     );
 
     // A term the registry does not know, and a bound on a term the budget leaves out: bad
-    // input naming the file and the key.
-    for (name, extra, expected) in [
+    // input naming the file, the line of the term's key and the key.
+    for (name, extra, expected, term) in [
         (
             "thumb.toml",
             "[gates.budget]\ntrials = 2\nthumb.laser.distal.rms_deg = 1.0\n",
-            "thumb",
+            "gates.budget.thumb",
+            "thumb.",
         ),
         (
             "left_out.toml",
             "[gates.budget]\ntrials = 2\nterms = [\"laser_noise\"]\nas_built.laser.distal.rms_deg = 1.0\n",
             "gates.budget.as_built",
+            "as_built.",
         ),
     ] {
         let bad = common::quick_with(tmp.path(), name, extra);
+        let line = std::fs::read_to_string(&bad)
+            .unwrap()
+            .lines()
+            .position(|l| l.starts_with(term))
+            .unwrap()
+            + 1;
         let out = gate(&[bad.to_str().unwrap()]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{stderr}");
         assert!(
-            stderr.contains(name) && stderr.contains(expected),
-            "{stderr}"
+            stderr.contains(&format!("{name}:{line}:")) && stderr.contains(expected),
+            "expected {name}:{line}: and {expected}: {stderr}"
         );
     }
 }
