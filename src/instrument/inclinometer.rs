@@ -1,7 +1,7 @@
 //! The inclinometer (§5): moved from phalanx to phalanx, one physical sweep per mounting, its
-//! own mass loading the phalanx it is on. Each mounting's run is also simulated without the
-//! sensor's mass (the same run conditions): the finger the paper wanted to measure, which the
-//! readings are scored against, so that the loading is an error of the inclinometer.
+//! own mass and its cable's torque loading the phalanx it is on. Each mounting's run is also
+//! simulated without them (the same run conditions): the finger the paper wanted to measure,
+//! which the readings are scored against, so that the loading is an error of the inclinometer.
 
 use rand_distr::{Distribution, Normal};
 
@@ -18,9 +18,11 @@ pub struct InclinometerRun {
     pub mounting: Phalanx,
     /// The physical sweep with the sensor on the phalanx: what it read.
     pub sweep: TruthSweep,
-    /// The same run without the sensor's mass (truth, for scoring); the sweep itself when the
-    /// sensor weighs nothing.
+    /// The same run without the sensor's mass and cable (truth, for scoring); the sweep itself
+    /// when the sensor loads nothing.
     pub unloaded: TruthSweep,
+    /// The cable's torque on the phalanx in this mounting, as drawn, N·mm (truth).
+    pub cable_torque_nmm: f64,
     /// The inclination read at each pose, degrees; None where gravity has no component in the
     /// flexion plane.
     pub readings_deg: Vec<Option<f64>>,
@@ -166,9 +168,17 @@ pub fn read_inclinometer(
         cfg.mass_g * 1e-3,
         cfg.position * s.phalanges.get(mounting).length_mm * 1e-3,
     );
+    // The cable's torque from a stream of its own, so that the other draws of the run do not
+    // depend on whether it is modelled.
+    let cable_torque_nmm = normal(
+        cfg.cable_torque_nmm,
+        &mut rng::stream(seed, &format!("instrument/{name}/cable"), 0),
+    );
+    run.added_torques[j] = cable_torque_nmm * 1e-3;
     let sweep = simulate_sweep(s, &run)?;
-    let unloaded = if cfg.mass_g > 0.0 {
+    let unloaded = if cfg.mass_g > 0.0 || cable_torque_nmm != 0.0 {
         run.added_masses[j] = (0.0, 0.0);
+        run.added_torques[j] = 0.0;
         simulate_sweep(s, &run)?
     } else {
         sweep.clone()
@@ -198,6 +208,7 @@ pub fn read_inclinometer(
         mounting,
         sweep,
         unloaded,
+        cable_torque_nmm,
         readings_deg,
         bias_deg,
         misalignment_deg,

@@ -74,6 +74,9 @@ pub struct Mechanism {
     pub gravity: [f64; 3],
     /// Radial clearance of each phalanx's proximal pin in its hole, m.
     pub clearance: [f64; 3],
+    /// Torque on each phalanx from outside the finger (an instrument's cable), about +z,
+    /// N·m; reacted by the world, not by the neighbouring phalanx.
+    pub external_torques: [f64; 3],
 }
 
 impl Mechanism {
@@ -111,6 +114,7 @@ impl Mechanism {
             antagonist_preload: s.antagonist.preload_n,
             gravity: s.physics.gravity_mm_per_s2.map(|a| a * MM),
             clearance: Phalanx::ALL.map(|p| g(p).pin.clearance_mm * MM),
+            external_torques: [0.0; 3],
         }
     }
 
@@ -227,18 +231,27 @@ impl Mechanism {
             .sum()
     }
 
-    /// Total potential energy (tendons, elastic element, hinge springs, gravity), J. Its
-    /// negative gradient is [`Self::net_torques`].
+    /// Generalized torques of the external torques on the phalanges, N·m: a torque on
+    /// phalanx j turns every joint proximal of it (its absolute angle is q₀ + … + q_j).
+    pub fn external_joint_torques(&self) -> [f64; 3] {
+        std::array::from_fn(|i| self.external_torques[i..].iter().sum())
+    }
+
+    /// Total potential energy (tendons, elastic element, hinge springs, gravity, the external
+    /// torques as constant torques), J. Its negative gradient is [`Self::net_torques`].
     pub fn potential(&self, motor: f64, q: &[f64; 3]) -> f64 {
         let e = self.actuator_stretch(motor, q).max(0.0);
         let a = self.antagonist_extension(motor, q).max(0.0);
         let springs: f64 = (0..3)
             .map(|i| 0.5 * self.joints[i].stiffness * (q[i] - self.joints[i].rest).powi(2))
             .sum();
+        let phi = Self::absolute_angles(q);
+        let external: f64 = (0..3).map(|j| self.external_torques[j] * phi[j]).sum();
         0.5 * self.tendon_stiffness * e * e
             + 0.5 * self.antagonist_stiffness * a * a
             + springs
             + self.gravity_potential(q)
+            - external
     }
 
     /// Sum of all generalized torques except friction and limits, N·m.
@@ -246,7 +259,8 @@ impl Mechanism {
         let t = self.tendon_torques(motor, q);
         let s = self.spring_torques(q);
         let g = self.gravity_torques(q);
-        std::array::from_fn(|i| t[i] + s[i] + g[i])
+        let x = self.external_joint_torques();
+        std::array::from_fn(|i| t[i] + s[i] + g[i] + x[i])
     }
 
     /// The links as they sit in their pins' clearance: each phalanx, and everything distal of
@@ -349,6 +363,7 @@ mod tests {
             antagonist_preload: 2.0,
             gravity: [0.0, -9.81, 0.0],
             clearance: [0.0; 3],
+            external_torques: [0.0; 3],
         }
     }
 

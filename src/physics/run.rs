@@ -20,6 +20,9 @@ pub struct RunConditions {
     /// Extra point mass on each phalanx (an inclinometer, say), kg, and its distance from the
     /// phalanx's proximal hinge along the axis, m.
     pub added_masses: [(f64, f64); 3],
+    /// Extra torque on each phalanx from outside the finger (an instrument's cable), about
+    /// the pin axis (positive flexes), N·m.
+    pub added_torques: [f64; 3],
 }
 
 impl RunConditions {
@@ -30,6 +33,7 @@ impl RunConditions {
             tendon_slack: 0.0,
             motor_errors: vec![0.0; n_poses],
             added_masses: [(0.0, 0.0); 3],
+            added_torques: [0.0; 3],
         }
     }
 
@@ -83,6 +87,7 @@ impl RunConditions {
             tendon_slack,
             motor_errors,
             added_masses: [(0.0, 0.0); 3],
+            added_torques: [0.0; 3],
         }
     }
 
@@ -97,6 +102,7 @@ impl RunConditions {
                 out.com[i] = (out.masses[i] * out.com[i] + extra * at) / total;
                 out.masses[i] = total;
             }
+            out.external_torques[i] += self.added_torques[i];
         }
         out.pretension -= self.tendon_slack;
         out

@@ -3,7 +3,8 @@
 //! Coulomb pin friction (rapier's per-DoF dry friction) and gravity from rapier. The tendons
 //! and hinge springs are not rapier objects: their torques are computed from the current joint
 //! angles at every step ([`Mechanism::tendon_torques`]) and applied as equal and opposite
-//! torques on the two bodies of each hinge.
+//! torques on the two bodies of each hinge; an external torque (an instrument's cable) acts on
+//! its phalanx alone.
 //!
 //! The world holds no colliders. The phalanges take part in no contact (cylinders that meet at
 //! a point hinge overlap as soon as the joint flexes; the real phalanges are shaped to clear
@@ -245,7 +246,8 @@ impl FingerWorld {
         }
         for j in 0..3 {
             let torque = Vector::new(0.0, 0.0, tau[j]);
-            self.world.bodies[self.links[j]].add_torque(torque, false);
+            let external = Vector::new(0.0, 0.0, self.mech.external_torques[j]);
+            self.world.bodies[self.links[j]].add_torque(torque + external, false);
             if j > 0 {
                 self.world.bodies[self.links[j - 1]].add_torque(-torque, false);
             }

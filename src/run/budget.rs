@@ -32,7 +32,7 @@ impl Influence {
             Influence::InclinometerSensor => {
                 "[instruments.inclinometer] noise_deg, bias_deg, misalignment_deg, mounting_offset_deg, resolution_deg"
             }
-            Influence::InclinometerLoading => "[instruments.inclinometer] mass_g",
+            Influence::InclinometerLoading => "[instruments.inclinometer] mass_g, cable_torque_nmm",
             Influence::LaserSystematics => "[instruments.laser.systematics] every term",
             Influence::WhiteLightSystematics => "[instruments.white_light.systematics] every term",
             Influence::InclinometerSystematics => {
@@ -82,7 +82,11 @@ impl Influence {
                 c.mounting_offset_deg = crate::PerPhalanx::default();
                 c.resolution_deg = 0.0;
             }
-            Influence::InclinometerLoading => s.instruments.inclinometer.mass_g = 0.0,
+            Influence::InclinometerLoading => {
+                let c = &mut s.instruments.inclinometer;
+                c.mass_g = 0.0;
+                c.cable_torque_nmm = 0.0;
+            }
             Influence::LaserSystematics => {
                 s.instruments.laser.systematics = Default::default();
             }
@@ -107,10 +111,6 @@ pub fn not_modelled() -> Vec<Declared> {
         (
             "edge artefacts and mixed-depth points",
             "the laser's artefacts where its line crosses a colour or depth edge, the white light's flying points of mixed depth at silhouettes: not modelled (colours mix at edges; depths do not)",
-        ),
-        (
-            "the inclinometer's cable",
-            "the cable's torque on the phalanx it is clamped to: not modelled",
         ),
         (
             "tendon friction and hysteresis",

@@ -759,6 +759,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     let c = &ins.inclinometer;
     for (k, v) in [
         ("inclinometer.mass_g", c.mass_g),
+        ("inclinometer.cable_torque_nmm", c.cable_torque_nmm),
         ("inclinometer.noise_deg", c.noise_deg),
         ("inclinometer.bias_deg", c.bias_deg),
         ("inclinometer.misalignment_deg", c.misalignment_deg),

@@ -608,6 +608,10 @@ pub struct Inclinometer {
     pub mass_g: f64,
     /// Where it sits along the phalanx, as a fraction of the hinge-to-hinge length.
     pub position: f64,
+    /// The torque its cable puts on the phalanx it is on, about the pin axis, 1σ per mounting
+    /// (drawn, either sign: how the cable hangs), N·mm. None by default (and then not written).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub cable_torque_nmm: f64,
     /// Reading noise, 1σ.
     pub noise_deg: f64,
     /// Zero bias of one mounting, 1σ (1 mg ≈ 0.057° near level, field notes).
@@ -630,6 +634,10 @@ pub struct Inclinometer {
     pub acceptance: InclinometerAcceptance,
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 fn no_offsets(o: &crate::PerPhalanx<f64>) -> bool {
     o.iter().all(|(_, v)| *v == 0.0)
 }
@@ -639,6 +647,7 @@ impl Default for Inclinometer {
         Inclinometer {
             mass_g: 4.0,
             position: 0.5,
+            cable_torque_nmm: 0.0,
             noise_deg: 0.05,
             bias_deg: 0.06,
             misalignment_deg: 0.3,

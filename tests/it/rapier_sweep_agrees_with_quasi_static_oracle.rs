@@ -80,3 +80,105 @@ fn stiff_springs_constant_arms_no_gravity_hitting_upper_limits() {
     s.sweep.stop_deg = 240.0;
     check(&s);
 }
+
+/// An inclinometer's cable: a torque τ on the medial phalanx alone. The settled finger moves
+/// by what the linearised statics predict, derived here: δq = H⁻¹·(τ on every joint proximal
+/// of the medial phalanx), H the finger's joint-space stiffness by central differences of its
+/// net torques at the unloaded equilibrium, over the joints that are off their stops; and it
+/// settles where the oracle, given the same torque, puts it.
+#[test]
+fn a_cable_torque_on_one_phalanx_moves_the_finger_as_its_stiffness_predicts() {
+    let s = friction_free(common::paper());
+    let angles = s.sweep.motor_angles_deg();
+    let n = angles.len();
+    let tau = 0.5e-3; // N·m: 0.5 N·mm
+    let free_run = RunConditions::nominal(n);
+    let mut loaded_run = RunConditions::nominal(n);
+    loaded_run.added_torques[Phalanx::Medial.index()] = tau;
+    let free = simulate_sweep(&s, &free_run).unwrap();
+    let loaded = simulate_sweep(&s, &loaded_run).unwrap();
+    let m = Mechanism::from_scenario(&s);
+    let mut m_loaded = m.clone();
+    m_loaded.external_torques[Phalanx::Medial.index()] = tau;
+    let motors: Vec<f64> = angles.iter().map(|d| d.to_radians()).collect();
+    let oracle = oracle_sweep(&m_loaded, &motors).unwrap();
+    // The generalized torque of a torque on the medial phalanx: it turns joints 0 and 1.
+    let load = [tau, tau, 0.0];
+    let mut checked = 0;
+    let mut largest_shift = 0.0f64;
+    for k in 0..n {
+        let (q0, q1) = (free.poses[k].joints, loaded.poses[k].joints);
+        for i in 0..3 {
+            let d = (q1[i] - oracle[k][i]).to_degrees().abs();
+            assert!(
+                d < 0.1,
+                "pose {k}, joint {i}: rapier {q1:?} against oracle {:?}",
+                oracle[k]
+            );
+        }
+        let on_stop = |q: &[f64; 3], i: usize| {
+            let j = &m.joints[i];
+            (q[i] - j.lower).abs() < 1e-4 || (q[i] - j.upper).abs() < 1e-4
+        };
+        let idx: Vec<usize> = (0..3)
+            .filter(|&i| !on_stop(&q0, i) && !on_stop(&q1, i))
+            .collect();
+        // A joint that left or reached a stop is not the linear regime; nor is a pose that
+        // rests on its stops alone.
+        if (0..3).any(|i| on_stop(&q0, i) != on_stop(&q1, i)) || idx.is_empty() {
+            continue;
+        }
+        // H = −∂τ/∂q over the free joints, by central differences.
+        let h = 1e-6;
+        let mut stiff = [[0.0; 3]; 3];
+        for (b, &jb) in idx.iter().enumerate() {
+            let (mut qp, mut qm) = (q0, q0);
+            qp[jb] += h;
+            qm[jb] -= h;
+            let (tp, tm) = (m.net_torques(motors[k], &qp), m.net_torques(motors[k], &qm));
+            for (a, &ja) in idx.iter().enumerate() {
+                stiff[a][b] = -(tp[ja] - tm[ja]) / (2.0 * h);
+            }
+        }
+        // Solve stiff · δ = load over the free joints (Gaussian elimination, at most 3 × 3).
+        let r = idx.len();
+        let mut a: Vec<Vec<f64>> = (0..r)
+            .map(|i| {
+                let mut row = stiff[i][..r].to_vec();
+                row.push(load[idx[i]]);
+                row
+            })
+            .collect();
+        for c in 0..r {
+            let p = (c..r)
+                .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
+                .unwrap();
+            a.swap(c, p);
+            for rr in 0..r {
+                if rr != c {
+                    let f = a[rr][c] / a[c][c];
+                    for cc in c..=r {
+                        a[rr][cc] -= f * a[c][cc];
+                    }
+                }
+            }
+        }
+        for (i, &j) in idx.iter().enumerate() {
+            let predicted = (a[i][r] / a[i][i]).to_degrees();
+            let measured = (q1[j] - q0[j]).to_degrees();
+            assert!(
+                (measured - predicted).abs() < 0.01 + 0.05 * predicted.abs(),
+                "pose {k} (motor {:.0}°), joint {j}: moved {measured:.4}°, the stiffness predicts {predicted:.4}°",
+                angles[k]
+            );
+            largest_shift = largest_shift.max(measured.abs());
+        }
+        checked += 1;
+    }
+    eprintln!("cable torque: {checked} poses checked, largest shift {largest_shift:.3}°");
+    assert!(checked >= 5, "only {checked} poses in the linear regime");
+    assert!(
+        largest_shift > 0.1,
+        "the torque moved no joint by more than {largest_shift}°"
+    );
+}
