@@ -12,6 +12,7 @@
 
 use glam::{DMat3, DVec3};
 use nalgebra::{Matrix3, Matrix4, SymmetricEigen, Vector4};
+use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -165,10 +166,15 @@ impl ArtefactSizes {
         out
     }
 
-    /// The ball bar's seven orientations about the centre: the three axes and the four
-    /// diagonals of the volume.
+    /// The ball bar's seven orientations about the centre: three face diagonals and the four
+    /// space diagonals of the volume. None lies along the line of sight (`axes.col(2)`): a
+    /// bar along it hides one sphere behind the other from a single view.
     fn bar_orientations(axes: DMat3) -> Vec<DVec3> {
-        let mut out: Vec<DVec3> = (0..3).map(|a| axes.col(a)).collect();
+        let (x, y, z) = (axes.col(0), axes.col(1), axes.col(2));
+        let mut out: Vec<DVec3> = [x + y, x + z, y + z]
+            .into_iter()
+            .map(DVec3::normalize)
+            .collect();
         for (sy, sz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
             out.push((axes.col(0) + axes.col(1) * sy + axes.col(2) * sz).normalize());
         }
@@ -807,11 +813,32 @@ fn white_light_scan(
         .errors
         .window_variates(1_000_000 + placement, cols, rows, cfg.pixel_step);
     let mut r = rng::stream(seed, "instrument/white_light/acceptance", placement as u64);
+    let ray = |ix: usize, iy: usize| {
+        let (x, y) = (lo[0] + ix as f64 * pitch, lo[1] + iy as f64 * pitch);
+        (f.to_base(DVec3::new(x, y, wd)) - c1).normalize()
+    };
+    // Camera 1's rays first, as the finger's scan casts them, so that the depths can be mixed
+    // over the matching window.
+    let first: Vec<Option<(usize, Hit)>> = (0..rows)
+        .flat_map(|iy| (0..cols).map(move |ix| (ix, iy)))
+        .map(|(ix, iy)| cast(artefacts, c1, ray(ix, iy), 3.0 * wd))
+        .collect();
+    let depths: Vec<f64> = if chain.errors.terms.mixed_depth_window_px > 0.0 {
+        first
+            .iter()
+            .map(|h| h.map_or(f64::NAN, |(_, h)| h.distance))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mixing = chain
+        .errors
+        .depth_window(&depths, cols, rows, cfg.pixel_step);
+    let mut edge_rng = chain.errors.depth_edge_stream(1_000_000 + placement);
     for iy in 0..rows {
         for ix in 0..cols {
-            let (x, y) = (lo[0] + ix as f64 * pitch, lo[1] + iy as f64 * pitch);
-            let dir = (f.to_base(DVec3::new(x, y, wd)) - c1).normalize();
-            let Some((i, hit)) = cast(artefacts, c1, dir, 3.0 * wd) else {
+            let dir = ray(ix, iy);
+            let Some((i, hit)) = first[iy * cols + ix] else {
                 continue;
             };
             let to2 = c2 - hit.point;
@@ -824,7 +851,21 @@ fn white_light_scan(
                 _ => continue,
             }
             let mix = Mix::at(window.as_deref(), iy * cols + ix);
-            if let Some(p) = chain.measure(&hit, dir, ARTEFACT_PAINT, mix, &mut r) {
+            let (seen_at, at_edge) = match &mixing {
+                Some(m) => {
+                    let (depth, edge) = m.at(iy * cols + ix);
+                    let moved = Hit {
+                        point: c1 + dir * depth,
+                        distance: depth,
+                        ..hit
+                    };
+                    (moved, edge)
+                }
+                None => (hit, false),
+            };
+            let removed = at_edge && chain.errors.removes_at_edge(edge_rng.random::<f64>());
+            let measured = chain.measure(&seen_at, dir, ARTEFACT_PAINT, mix, &mut r);
+            if let Some(p) = measured.filter(|_| !removed) {
                 out[i].points.push(p);
                 out[i].sigma_mm.push(chain.normal_sigma_mm(&hit, dir));
             }

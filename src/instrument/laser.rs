@@ -187,13 +187,14 @@ impl LaserChain<'_> {
     }
 
     /// The return of a ray along `dir` that hit `hit` on paint `paint`, with this line's
-    /// speckle (mm along the ray) and `motion`, in the arm's frame; None if it dropped out.
+    /// speckle and the stripe's edge error (`range_error_mm`, along the ray) and `motion`, in
+    /// the arm's frame; None if it dropped out.
     pub fn measure(
         &self,
         hit: &Hit,
         dir: DVec3,
         paint: usize,
-        speckle_mm: f64,
+        range_error_mm: f64,
         motion: Option<&Rigid>,
         rng: &mut impl Rng,
     ) -> Option<DVec3> {
@@ -202,8 +203,8 @@ impl LaserChain<'_> {
             let cos = (-dir.dot(hit.normal)).clamp(0.0, 1.0);
             measured += dir * self.errors.range_bias_mm(paint, cos);
         }
-        if speckle_mm != 0.0 {
-            measured += dir * speckle_mm;
+        if range_error_mm != 0.0 {
+            measured += dir * range_error_mm;
         }
         if let Some(m) = motion {
             measured = m.apply(measured);
@@ -238,6 +239,8 @@ fn scan(
     let mut rays = 0usize;
     let n_points = (cfg.line_half_length_mm / cfg.point_pitch_mm).floor() as i64;
     let (mut origins, mut dirs, mut hits) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut grid, mut cast_at) = (Vec::new(), Vec::new());
+    let stripe = setup.errors.stripe_half_width_mm();
     for j in 0..3 {
         let ax = scene.axes[j];
         let a = ax.direction();
@@ -266,46 +269,109 @@ fn scan(
                 registration: registrations[j * passes + k as usize]
                     .about(mid + n * cfg.standoff_mm),
             };
-            for line in 0..=n_lines {
+            // Every line of the pass is cast first (four rays at a time, no random draw comes
+            // between them), then measured in order: the edge model needs each ray's
+            // neighbours on the lines either side. The scanner head cannot be inside another
+            // body (a closed finger curls its distal phalanx over the others): no ray from
+            // there.
+            let width = (2 * n_points + 1) as usize;
+            let lines = n_lines + 1;
+            grid.clear();
+            grid.resize(lines * width, Cast::Blocked);
+            let origin_of = |line: usize, i: usize| {
                 let s = -margin + line as f64 * cfg.line_pitch_mm;
-                let centre = ax.start + a * s + n * cfg.standoff_mm;
-                let motion = moves.then(|| chain.line_motion(&pass, centre));
-                // The scanner head cannot be inside another body (a closed finger curls its
-                // distal phalanx over the others): no return from there. The line's other rays
-                // are cast four at a time (no random draw comes between them), then measured
-                // in order.
+                ax.start
+                    + a * s
+                    + n * cfg.standoff_mm
+                    + t * ((i as f64 - n_points as f64) * cfg.point_pitch_mm)
+            };
+            for line in 0..lines {
+                cast_at.clear();
                 origins.clear();
-                origins.extend(
-                    (-n_points..=n_points)
-                        .map(|i| centre + t * (i as f64 * cfg.point_pitch_mm))
-                        .filter(|o| !scene.contains(*o)),
-                );
+                for i in 0..width {
+                    let o = origin_of(line, i);
+                    if !scene.contains(o) {
+                        cast_at.push(i);
+                        origins.push(o);
+                    }
+                }
                 rays += origins.len();
                 dirs.clear();
                 dirs.resize(origins.len(), dir);
                 hits.clear();
                 scene.cast_all(&origins, &dirs, 2.0 * cfg.standoff_mm, &mut hits);
+                for (&i, h) in cast_at.iter().zip(&hits) {
+                    grid[line * width + i] = match h {
+                        Some(h) => Cast::Hit(*h),
+                        None => Cast::Miss,
+                    };
+                }
+            }
+            for line in 0..lines {
+                let s = -margin + line as f64 * cfg.line_pitch_mm;
+                let centre = ax.start + a * s + n * cfg.standoff_mm;
+                let motion = moves.then(|| chain.line_motion(&pass, centre));
+                let row = &grid[line * width..(line + 1) * width];
+                let cast_here = row.iter().filter(|c| !matches!(c, Cast::Blocked)).count();
                 speckle_line.clear();
                 if let Some((rho, sigma)) = speckle {
-                    ar1(
-                        &mut speckle_line,
-                        origins.len(),
-                        rho,
-                        sigma,
-                        &mut speckle_rng,
-                    );
+                    ar1(&mut speckle_line, cast_here, rho, sigma, &mut speckle_rng);
                 }
-                for (i, (&origin, hit)) in origins.iter().zip(&hits).enumerate() {
-                    let Some(hit) = *hit else {
-                        continue;
+                let mut k_cast = 0usize;
+                for (i, c) in row.iter().enumerate() {
+                    let hit = match c {
+                        Cast::Blocked => continue,
+                        Cast::Miss => {
+                            k_cast += 1;
+                            continue;
+                        }
+                        Cast::Hit(h) => *h,
                     };
+                    let sp = speckle_line.get(k_cast).copied().unwrap_or(0.0);
+                    k_cast += 1;
                     if !keeps(j, &hit.body, hit.point, scene, cfg.hinge_band_mm) {
                         continue;
                     }
-                    let sp = speckle_line.get(i).copied().unwrap_or(0.0);
-                    let Some(p) =
-                        chain.measure(&hit, dir, hit.body.index(), sp, motion.as_ref(), rng)
-                    else {
+                    let origin = origin_of(line, i);
+                    let edge_mm = match stripe {
+                        Some(half) => {
+                            // An edge lies between this line and a neighbour that sees
+                            // something else; the stripe reaches it if it is within half the
+                            // width.
+                            let probe = StripeProbe {
+                                scene,
+                                origin,
+                                dir,
+                                reach: 2.0 * cfg.standoff_mm,
+                                half,
+                            };
+                            let mut e = 0.0;
+                            for (side, l) in [(1.0, Some(line + 1)), (-1.0, line.checked_sub(1))] {
+                                let Some(l) = l.filter(|&l| l < lines) else {
+                                    continue;
+                                };
+                                if grid[l * width + i].differs_from(&hit) {
+                                    e += probe.edge_error_mm(
+                                        setup.errors,
+                                        &hit,
+                                        a * side,
+                                        side,
+                                        &mut rays,
+                                    );
+                                }
+                            }
+                            e
+                        }
+                        None => 0.0,
+                    };
+                    let Some(p) = chain.measure(
+                        &hit,
+                        dir,
+                        hit.body.index(),
+                        sp + edge_mm,
+                        motion.as_ref(),
+                        rng,
+                    ) else {
                         continue;
                     };
                     clouds[j].push(p);
@@ -328,6 +394,98 @@ fn scan(
         truth,
         rays,
     })
+}
+
+/// What one ray of a pass met: nothing, a surface, or no ray at all (its origin lies inside
+/// a body).
+#[derive(Clone, Copy, Debug)]
+enum Cast {
+    Blocked,
+    Miss,
+    Hit(Hit),
+}
+
+impl Cast {
+    /// Whether a stripe from `hit` towards this ray crosses an edge: it meets nothing, or
+    /// another body (another paint, and where their surfaces differ in range, a depth edge).
+    fn differs_from(&self, hit: &Hit) -> bool {
+        match self {
+            Cast::Blocked => false,
+            Cast::Miss => true,
+            Cast::Hit(h) => h.body != hit.body,
+        }
+    }
+}
+
+/// Bisections that place an edge across the stripe: to 2⁻¹⁰ of half its width.
+const EDGE_BISECTIONS: usize = 10;
+
+/// The rays across the stripe of one return: from its origin moved across the line, along
+/// the same direction.
+struct StripeProbe<'a> {
+    scene: &'a Scene,
+    origin: DVec3,
+    dir: DVec3,
+    reach: f64,
+    half: f64,
+}
+
+impl StripeProbe<'_> {
+    /// The range error of the return `hit` from an edge on the side `across` (a unit vector
+    /// along the scan direction times `side`): none if the stripe's far end on that side
+    /// still sees `hit`'s body; else the edge placed by bisection, each part's range read by
+    /// a ray through its middle (exact where a part's range is linear across the stripe),
+    /// and the error of [`LaserErrors::stripe_edge_error_mm`]. Counts its rays into `rays`.
+    fn edge_error_mm(
+        &self,
+        errors: &LaserErrors,
+        hit: &Hit,
+        across: DVec3,
+        side: f64,
+        rays: &mut usize,
+    ) -> f64 {
+        let mut probe = |x: f64| {
+            let o = self.origin + across * x;
+            if self.scene.contains(o) {
+                return Cast::Blocked;
+            }
+            *rays += 1;
+            match self.scene.cast(o, self.dir, self.reach) {
+                Some(h) => Cast::Hit(h),
+                None => Cast::Miss,
+            }
+        };
+        let mut other = probe(self.half);
+        if !other.differs_from(hit) {
+            return 0.0;
+        }
+        let (mut lo, mut hi) = (0.0, self.half);
+        for _ in 0..EDGE_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            match probe(mid) {
+                Cast::Blocked => return 0.0,
+                c if c.differs_from(hit) => {
+                    hi = mid;
+                    other = c;
+                }
+                _ => lo = mid,
+            }
+        }
+        let d = 0.5 * (lo + hi);
+        // Each part's range at its middle, where it sees the part's own surface.
+        let own_range = match probe(0.5 * (d - self.half)) {
+            Cast::Hit(h) if h.body == hit.body => h.distance,
+            _ => hit.distance,
+        };
+        let beyond = match (other, probe(0.5 * (d + self.half))) {
+            (Cast::Hit(edge), Cast::Hit(h)) if h.body == edge.body => {
+                Some((h.body.index(), h.distance - own_range))
+            }
+            (Cast::Hit(edge), _) => Some((edge.body.index(), edge.distance - own_range)),
+            _ => None,
+        };
+        own_range - hit.distance + errors.stripe_edge_error_mm(d, side, hit.body.index(), beyond)
+    }
 }
 
 /// `n` values of a stationary AR(1) process of coefficient `rho` and σ `sigma` into `out`.

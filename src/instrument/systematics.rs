@@ -267,6 +267,56 @@ impl LaserErrors {
     pub fn speckle_stream(&self, pose: usize) -> rand_chacha::ChaCha12Rng {
         rng::stream(self.seed, "instrument/laser/speckle", pose as u64)
     }
+
+    /// Half the stripe's width, mm, when edge artefacts are modelled.
+    pub fn stripe_half_width_mm(&self) -> Option<f64> {
+        (self.terms.stripe_width_mm > 0.0).then(|| 0.5 * self.terms.stripe_width_mm)
+    }
+
+    /// The range error (mm along the ray, positive away from the head) of a return on paint
+    /// `own` whose stripe meets an edge `d` mm from its centre (0 ≤ d < half the width), on
+    /// the side `side` (+1 along the scan direction, −1 against it). Beyond the edge the
+    /// stripe falls on paint `other` at `range_step_mm` farther along the ray, or on nothing
+    /// (None).
+    ///
+    /// The stripe is a box of width w across the line; the camera, offset along the scan
+    /// direction by the triangulation angle α, reads a part of the stripe at range r and
+    /// offset x across the line at r + x·cot α, and its peak detector returns the centroid of
+    /// the peak, the parts weighted by their width and reflectance R: with the own part on
+    /// [−w/2, d] and the other on [d, w/2], Σ R·width·(r + centre·cot α) / Σ R·width, against
+    /// r for a stripe wholly on its own surface. Two parts whose readings lie farther apart
+    /// than the stripe's own reading width (w·cot α) are two peaks: the stronger is returned,
+    /// alone.
+    pub fn stripe_edge_error_mm(
+        &self,
+        d: f64,
+        side: f64,
+        own: usize,
+        other: Option<(usize, f64)>,
+    ) -> f64 {
+        let t = &self.terms;
+        let half = 0.5 * t.stripe_width_mm;
+        let cot = 1.0 / t.triangulation_angle_deg.to_radians().tan();
+        let w_own = t.paint_reflectance[own] * (d + half);
+        let c_own = 0.5 * (d - half);
+        let Some((paint, step)) = other else {
+            return side * cot * c_own;
+        };
+        let w_other = t.paint_reflectance[paint] * (half - d);
+        let c_other = 0.5 * (d + half);
+        if step.abs() > 2.0 * half * cot {
+            return if w_other > w_own {
+                step + side * cot * c_other
+            } else {
+                side * cot * c_own
+            };
+        }
+        let total = w_own + w_other;
+        if !(total > 0.0) {
+            return 0.0;
+        }
+        side * cot * (w_own * c_own + w_other * c_other) / total + w_other * step / total
+    }
 }
 
 /// One camera's residual distortion, pixels to pixels, about its principal point.
@@ -413,6 +463,50 @@ impl WhiteLightErrors {
         self.terms.range_bias_mm + self.terms.paint_range_bias_mm[paint]
     }
 
+    /// The mixing window over a `cols` × `rows` grid of camera 1's depths (`depths`, row by
+    /// row, mm along each pixel's ray; NaN where the ray meets nothing), its points
+    /// `pixel_step` sensor pixels apart; None when depths are not mixed.
+    pub fn depth_window<'a>(
+        &self,
+        depths: &'a [f64],
+        cols: usize,
+        rows: usize,
+        pixel_step: u32,
+    ) -> Option<DepthWindow<'a>> {
+        let w = self.terms.mixed_depth_window_px;
+        if !(w > 0.0) {
+            return None;
+        }
+        // A box of width w pixels sampled every `pixel_step` pixels: each sample stands for
+        // the pixels within half a step of it, and weighs the share of them inside the box.
+        let step = pixel_step.max(1) as f64;
+        let half = ((0.5 * w / step) + 0.5).floor() as usize;
+        let weights = (0..=half)
+            .map(|k| {
+                let (a, b) = ((k as f64 - 0.5) * step, (k as f64 + 0.5) * step);
+                let (a, b) = (a.max(-0.5 * w), b.min(0.5 * w));
+                ((b - a) / step).clamp(0.0, 1.0)
+            })
+            .collect();
+        Some(DepthWindow {
+            depths,
+            cols,
+            rows,
+            weights,
+            edge_mm: self.terms.depth_edge_mm,
+        })
+    }
+
+    /// The stream of the discontinuity filter's draws for pose (or placement) `pose`.
+    pub fn depth_edge_stream(&self, pose: usize) -> rand_chacha::ChaCha12Rng {
+        rng::stream(self.seed, "instrument/white_light/depth_edge", pose as u64)
+    }
+
+    /// Whether a point at a depth edge is removed, from a uniform variate `u` in [0, 1).
+    pub fn removes_at_edge(&self, u: f64) -> bool {
+        u < self.terms.depth_edge_removed_fraction
+    }
+
     /// The scale errors of a point in the rig frame: depth (z) then isotropic, about the rig's
     /// origin.
     pub fn scaled(&self, p: DVec3) -> DVec3 {
@@ -449,6 +543,66 @@ impl WhiteLightErrors {
         let s = (b * e - c * d) / den;
         let t = (a * e - b * d) / den;
         0.5 * ((c1 + d1 * s) + (c2 + d2 * t))
+    }
+}
+
+/// Camera 1's depths over the grid of one view, mixed over a window as a window-based
+/// matcher mixes them: the weighted mean of the depths within a box about a point, the
+/// window's weights separable (one per grid offset, the same along both axes).
+pub struct DepthWindow<'a> {
+    depths: &'a [f64],
+    cols: usize,
+    rows: usize,
+    /// Weight of grid offset 0, ±1, … ±half.
+    weights: Vec<f64>,
+    edge_mm: f64,
+}
+
+impl DepthWindow<'_> {
+    /// The mixed depth at grid point `i` (mm) and whether its window straddles a depth edge:
+    /// two neighbouring samples in it (along a row or a column) whose depths differ by more
+    /// than the threshold. A step between neighbours, not the window's span: a steep but
+    /// continuous flank changes by the grid pitch times its slope between neighbours, which
+    /// stays below a millimetre up to the grazing angles the system drops, while the window's
+    /// span there is several times that. Brute force, (2·half + 1)² reads a point: a few per
+    /// cent of the point's ray casts at the window widths allowed.
+    pub fn at(&self, i: usize) -> (f64, bool) {
+        let own = self.depths[i];
+        let (cx, cy) = ((i % self.cols) as i64, (i / self.cols) as i64);
+        let half = self.weights.len() as i64 - 1;
+        let (mut sum, mut weight) = (0.0, 0.0);
+        let mut edge = false;
+        let depth = |x: i64, y: i64| {
+            if x < 0 || y < 0 || x >= self.cols as i64 || y >= self.rows as i64 {
+                f64::NAN
+            } else {
+                self.depths[y as usize * self.cols + x as usize]
+            }
+        };
+        for dy in -half..=half {
+            let wy = self.weights[dy.unsigned_abs() as usize];
+            for dx in -half..=half {
+                let w = wy * self.weights[dx.unsigned_abs() as usize];
+                let (x, y) = (cx + dx, cy + dy);
+                let d = depth(x, y);
+                if d.is_nan() || w == 0.0 {
+                    continue;
+                }
+                sum += w * d;
+                weight += w;
+                // The step to the previous sample in the row and in the column, where that
+                // one is in the window too (NaN compares false: no step to nothing).
+                let left = dx > -half && self.weights[(dx - 1).unsigned_abs() as usize] > 0.0;
+                let up = dy > -half && self.weights[(dy - 1).unsigned_abs() as usize] > 0.0;
+                edge |= left && (d - depth(x - 1, y)).abs() > self.edge_mm;
+                edge |= up && (d - depth(x, y - 1)).abs() > self.edge_mm;
+            }
+        }
+        if weight > 0.0 {
+            (sum / weight, edge)
+        } else {
+            (own, false)
+        }
     }
 }
 

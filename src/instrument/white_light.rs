@@ -173,7 +173,8 @@ pub fn scan_white_light_points(
 }
 
 /// The measurement chain of every white-light point, shared by the finger's scan and the
-/// acceptance test's: range noise along camera 1's ray (white, or shared over the matching
+/// acceptance test's (each mixes the depths over the matching window first, when modelled):
+/// range noise along camera 1's ray (white, or shared over the matching
 /// window), grown with the depth squared as the triangulation grows it, the range bias, the
 /// rig's frame, the cameras' distortion carried through the triangulation, the scale errors,
 /// quantisation.
@@ -358,6 +359,18 @@ fn scan(
     let window = setup
         .errors
         .window_variates(setup.pose, cols, ny + 1, cfg.pixel_step);
+    let depths: Vec<f64> = if setup.errors.terms.mixed_depth_window_px > 0.0 {
+        first
+            .iter()
+            .map(|h| h.map_or(f64::NAN, |h| h.distance))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mixing = setup
+        .errors
+        .depth_window(&depths, cols, ny + 1, cfg.pixel_step);
+    let mut edge_rng = setup.errors.depth_edge_stream(setup.pose);
     // A pixel whose eight grid neighbours see its own body lies farther than the colour band
     // from any edge (the band is narrower than the grid pitch): its mixed-colour rays would
     // all see that body, so they are not cast (their random draws still are, to keep the
@@ -416,7 +429,24 @@ fn scan(
                 _ => continue,
             }
             let mix = Mix::at(window.as_deref(), iy * cols + ix);
-            let Some(delivered) = chain.measure(&hit, dir, hit.body.index(), mix, rng) else {
+            // The depth the matcher delivers: the window's mixed depth along this pixel's ray
+            // (the surface's normal kept for the noise).
+            let (seen_at, at_edge) = match &mixing {
+                Some(m) => {
+                    let (depth, edge) = m.at(iy * cols + ix);
+                    let moved = Hit {
+                        point: c1 + dir * depth,
+                        distance: depth,
+                        ..hit
+                    };
+                    (moved, edge)
+                }
+                None => (hit, false),
+            };
+            // The discontinuity filter's draw, for every edge point, before anything can skip
+            // it: the stream does not depend on the noise's dropouts.
+            let removed = at_edge && setup.errors.removes_at_edge(edge_rng.random::<f64>());
+            let Some(delivered) = chain.measure(&seen_at, dir, hit.body.index(), mix, rng) else {
                 continue;
             };
             // Mixed pixels: the colour is the mean paint seen at four points scattered within a
@@ -455,6 +485,11 @@ fn scan(
             let colour = std::array::from_fn(|k| {
                 super::noise::round(sum[k] / n + colour_noise.sample(rng)).clamp(0.0, 255.0) as u8
             });
+            // A removed edge point has made its draws (the colour's too), so that the main
+            // stream is the same with the filter on or off.
+            if removed {
+                continue;
+            }
             out.points.push(delivered);
             out.colours.push(colour);
             if !keep_truth {

@@ -445,7 +445,12 @@ fn span_of_key(text: &str, key: &str) -> Option<Range<usize>> {
     let root = parse_document(text)?;
     let mut node: &Spanned<DeValue> = &root;
     let mut best = None;
-    for part in key.split('.') {
+    // An element of an array is written `name[i]` in messages, or as a part of its own.
+    let parts = key.split('.').flat_map(|part| match part.split_once('[') {
+        Some((name, rest)) if rest.ends_with(']') => vec![name, &rest[..rest.len() - 1]],
+        _ => vec![part],
+    });
+    for part in parts {
         let next = match part.parse::<usize>() {
             Ok(i) => node.get_ref().get(i),
             Err(_) => node.get_ref().get(part),
@@ -806,6 +811,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
             "white_light.systematics.matching_window_px",
             ws.matching_window_px,
         ),
+        ("laser.systematics.stripe_width_mm", ls.stripe_width_mm),
         ("inclinometer.accelerometer.bias_mg", acc.bias_mg),
         ("inclinometer.accelerometer.scale_ppm", acc.scale_ppm),
         (
@@ -906,6 +912,60 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
                 format!("expected a correlation length > 0 for a field of 1σ {sigma}, found {ell}"),
             ));
         }
+    }
+    // The edge models' own parameters, where the model is on.
+    if ls.stripe_width_mm > 0.0 {
+        if !(ls.triangulation_angle_deg > 0.0 && ls.triangulation_angle_deg < 90.0) {
+            faults.push((
+                "instruments.laser.systematics.triangulation_angle_deg".into(),
+                format!(
+                    "expected an angle in (0, 90) degrees for a stripe of width {} mm, found {}",
+                    ls.stripe_width_mm, ls.triangulation_angle_deg
+                ),
+            ));
+        }
+        if ls.stripe_width_mm > 10.0 {
+            faults.push((
+                "instruments.laser.systematics.stripe_width_mm".into(),
+                format!(
+                    "expected a stripe at most 10 mm wide, found {}",
+                    ls.stripe_width_mm
+                ),
+            ));
+        }
+        for (i, r) in ls.paint_reflectance.iter().enumerate() {
+            if !(r.is_finite() && *r > 0.0) {
+                faults.push((
+                    format!("instruments.laser.systematics.paint_reflectance[{i}]"),
+                    format!(
+                        "expected a reflectance > 0 for a stripe of width {} mm, found {r}",
+                        ls.stripe_width_mm
+                    ),
+                ));
+            }
+        }
+    }
+    let mixed = ws.mixed_depth_window_px;
+    if !(mixed.is_finite() && (0.0..=64.0).contains(&mixed)) {
+        faults.push((
+            "instruments.white_light.systematics.mixed_depth_window_px".into(),
+            format!("expected 0 to 64 pixels, found {mixed}"),
+        ));
+    } else if mixed > 0.0 && !(ws.depth_edge_mm.is_finite() && ws.depth_edge_mm > 0.0) {
+        faults.push((
+            "instruments.white_light.systematics.depth_edge_mm".into(),
+            format!(
+                "expected a depth step > 0 mm for a mixing window of {mixed} px, found {}",
+                ws.depth_edge_mm
+            ),
+        ));
+    }
+    let removed = ws.depth_edge_removed_fraction;
+    if !(removed.is_finite() && (0.0..=1.0).contains(&removed)) {
+        faults.push((
+            "instruments.white_light.systematics.depth_edge_removed_fraction".into(),
+            format!("expected a fraction in [0, 1], found {removed}"),
+        ));
     }
     if !(acc.range_g.is_finite() && acc.range_g >= 1.0) {
         faults.push((

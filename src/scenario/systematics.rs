@@ -90,14 +90,36 @@ pub struct LaserSystematics {
     pub speckle_noise_mm: f64,
     #[serde(skip_serializing_if = "zero")]
     pub speckle_correlation_mm: f64,
+    /// Edge artefacts: the laser stripe's width across the line on the surface (a box profile,
+    /// mm; 0: none). Where the stripe straddles an edge between two bodies (a colour edge, and
+    /// a depth edge where their surfaces lie at different ranges) or runs off a surface, the
+    /// camera sees the centroid of the parts on each side, weighted by their width and
+    /// reflectance: the return moves along the ray by that centroid's offset across the
+    /// stripe over tan(triangulation angle), and towards the other side's range by its share.
+    #[serde(skip_serializing_if = "zero")]
+    pub stripe_width_mm: f64,
+    /// The angle between the laser plane and the camera's view in the head, degrees (> 0 when
+    /// the stripe has a width).
+    #[serde(skip_serializing_if = "zero")]
+    pub triangulation_angle_deg: f64,
+    /// Reflectance of each paint at the laser's wavelength, relative (proximal, medial,
+    /// distal, base, table; each > 0 when the stripe has a width).
+    #[serde(
+        deserialize_with = "super::exact::array",
+        skip_serializing_if = "zeros"
+    )]
+    pub paint_reflectance: [f64; 5],
 }
 
 impl LaserSystematics {
-    /// Every term at zero (correlation lengths alone move nothing).
+    /// Every term at zero (correlation lengths, the triangulation angle and the reflectances
+    /// alone move nothing).
     pub fn is_off(&self) -> bool {
         LaserSystematics {
             volumetric_correlation_mm: 0.0,
             speckle_correlation_mm: 0.0,
+            triangulation_angle_deg: 0.0,
+            paint_reflectance: [0.0; 5],
             ..self.clone()
         } == LaserSystematics::default()
     }
@@ -146,13 +168,33 @@ pub struct WhiteLightSystematics {
         skip_serializing_if = "zeros"
     )]
     pub paint_range_bias_mm: [f64; 5],
+    /// Mixed depths: each point is delivered at the mean of the depths camera 1 sees over a
+    /// window of this width (pixels of the sensor) about it, as a window-based matcher
+    /// delivers it (0: its own depth). On a plane that is its own depth; on a curved surface
+    /// it is biased by the curvature; where the window straddles a depth edge (a silhouette
+    /// against the table, one phalanx in front of another) it is a flying point between the
+    /// two surfaces.
+    #[serde(skip_serializing_if = "zero")]
+    pub mixed_depth_window_px: f64,
+    /// A window in which two neighbouring delivered points differ in depth by more than this
+    /// straddles a depth edge, mm (> 0 with a window; above the grid pitch times the slope
+    /// of the steepest flank the system keeps, so that a continuous flank is no edge).
+    #[serde(skip_serializing_if = "zero")]
+    pub depth_edge_mm: f64,
+    /// The share of the points at depth edges that the system's own discontinuity filter
+    /// removes (each drawn per point and pose); the rest are delivered as flying points.
+    #[serde(skip_serializing_if = "zero")]
+    pub depth_edge_removed_fraction: f64,
 }
 
 impl WhiteLightSystematics {
-    /// Every term at zero (a correlation length alone moves nothing).
+    /// Every term at zero (a correlation length, the depth-edge threshold and the filter's
+    /// share alone move nothing).
     pub fn is_off(&self) -> bool {
         WhiteLightSystematics {
             distortion_correlation_px: 0.0,
+            depth_edge_mm: 0.0,
+            depth_edge_removed_fraction: 0.0,
             ..self.clone()
         } == WhiteLightSystematics::default()
     }

@@ -406,3 +406,254 @@ fn kabsch(pairs: &[(DVec3, DVec3)]) -> Rigid {
     ]);
     Rigid { m, t: cb - m * ca }
 }
+
+/// The white light's delivered points against their truth: each one's displacement along
+/// camera 1's ray (mm, positive away from the camera), the truth, and the pose's links.
+fn white_light_displacements(
+    s: &Scenario,
+    pose: usize,
+) -> Vec<(f64, digitus::instrument::PointTruth)> {
+    let run = acquire_white_light(s, 7, Some(&[pose])).unwrap();
+    let scan = &run.scans[0];
+    scan.points
+        .iter()
+        .zip(&scan.truth)
+        .map(|(p, t)| {
+            let dir = (t.hit - t.viewpoint).normalize();
+            ((run.rig.frame.to_base(*p) - t.hit).dot(dir), *t)
+        })
+        .collect()
+}
+
+#[test]
+fn mixed_depths_bias_a_cylinder_by_its_curvature_over_the_window() {
+    // A window-based matcher delivers the mean depth over its window. Camera 1's ray makes
+    // an angle γ with the plane normal to a cylinder's axis (radius R), and meets the
+    // surface β round its cross-section from the point seen square-on (−n·ray = cos γ·cos β).
+    // Along the axis the depth is linear; across it, in the image's direction u normal to
+    // the axis, the cut is an ellipse whose depth has second derivative 1/(R·cos γ·cos³β).
+    // The grid samples u = p·(kx·cos ψ + ky·sin ψ), p the grid pitch on the surface and ψ
+    // the axis's angle in the image, so over a square window of (2h + 1)² equal weights the
+    // mean of u² is p²·h(h + 1)/3 whatever ψ (the cross term cancels; the linear term
+    // cancels by symmetry), and the point moves away from the camera by
+    // p²·h(h + 1)/(6R·cos γ·cos³β).
+    let mut s = clean();
+    let w = &mut s.instruments.white_light;
+    let h = 2usize;
+    let step = w.pixel_step as f64;
+    w.systematics.mixed_depth_window_px = (2 * h + 1) as f64 * step;
+    w.systematics.depth_edge_mm = 1000.0; // no depth edge: the mixing alone
+    let (wd, pitch) = (
+        w.working_distance_mm,
+        w.field_of_view_mm / w.pixels[0] as f64 * step,
+    );
+    let plain = white_light_displacements(&clean(), 2);
+    assert!(
+        plain.iter().all(|(d, _)| d.abs() < 1e-9),
+        "the clean scan is exact"
+    );
+    let m = Mechanism::from_scenario(&s);
+    let sweep = simulate_sweep(&s, &RunConditions::draw(&s, 7, "white_light")).unwrap();
+    let links = sweep.poses[2].links;
+    let (mut measured, mut predicted, mut n) = (0.0, 0.0, 0usize);
+    for (d, t) in white_light_displacements(&s, 2) {
+        let Some(&p) = Phalanx::ALL.get(t.body.index()) else {
+            continue;
+        };
+        let ray = t.hit - t.viewpoint;
+        let link = links[p.index()];
+        let cos_gamma = (1.0 - link.axis.dot(ray.normalize()).powi(2)).sqrt();
+        let cos_beta = -t.normal.dot(ray.normalize()) / cos_gamma;
+        // Near the point seen square-on and along the middle of the phalanx, where the
+        // window sees nothing but its cylinder.
+        let along = (t.hit - link.hinge * 1e3).dot(link.axis) / (m.lengths[p.index()] * 1e3);
+        if cos_beta < 0.99 || !(0.25..0.75).contains(&along) {
+            continue;
+        }
+        let r = s.phalanges.get(p).radius_mm;
+        let p_surface = pitch * ray.length() / wd;
+        measured += d;
+        predicted +=
+            p_surface * p_surface * (h * (h + 1)) as f64 / (6.0 * r * cos_gamma * cos_beta.powi(3));
+        n += 1;
+    }
+    assert!(n > 50, "only {n} points seen square-on");
+    let (measured, predicted) = (measured / n as f64, predicted / n as f64);
+    eprintln!("curvature bias over {n} points: {measured:.5} mm, predicted {predicted:.5} mm");
+    assert!(
+        (measured - predicted).abs() < 0.02 * predicted,
+        "mean bias {measured:.5} mm against {predicted:.5} mm predicted"
+    );
+}
+
+#[test]
+fn flying_points_lie_between_the_surfaces_of_a_depth_edge_and_the_filter_removes_its_share() {
+    // A mixed depth is a weighted mean of the window's depths, so no point moves by more than
+    // the farthest depth in its window. An 18-pixel window at ci/ideal.toml's pixel step of
+    // 6 holds the 3 × 3 samples about the point (the box reaches ±9 px; the next samples
+    // stand for pixels 9–15 px out, outside it), each at most two neighbour steps from the
+    // centre: with every edge point (a neighbour step above the threshold t) removed, none
+    // moves by more than 2t. With none removed, the silhouettes against the table (40 mm
+    // behind) deliver flying points far off every surface. Each edge point is removed by its
+    // own draw: of E edge points, a filter of share f removes Binomial(E, f) of them.
+    let mut s = clean();
+    let sys = &mut s.instruments.white_light.systematics;
+    sys.mixed_depth_window_px = 18.0;
+    sys.depth_edge_mm = 1.0;
+    let with = |removed: f64| {
+        let mut s = s.clone();
+        s.instruments
+            .white_light
+            .systematics
+            .depth_edge_removed_fraction = removed;
+        white_light_displacements(&s, 4)
+    };
+    let (kept, none, half) = (with(0.0), with(1.0), with(0.5));
+    let far = |v: &[(f64, digitus::instrument::PointTruth)]| {
+        v.iter().filter(|(d, _)| d.abs() > 2.0 + 1e-9).count()
+    };
+    assert_eq!(far(&none), 0, "with the filter removing every edge point");
+    assert!(far(&kept) > 20, "only {} flying points", far(&kept));
+    let edge = (kept.len() - none.len()) as f64;
+    let removed = (kept.len() - half.len()) as f64;
+    let sd = (edge * 0.25).sqrt();
+    eprintln!("{edge} edge points, half filter removed {removed}");
+    assert!(edge > 100.0);
+    assert!(
+        (removed - 0.5 * edge).abs() < 4.0 * sd,
+        "removed {removed} of {edge}"
+    );
+}
+
+#[test]
+fn a_stripe_across_an_edge_reads_the_centroid_a_brute_force_stripe_predicts() {
+    // The laser stripe is a box of width w across the line; the camera reads a part of the
+    // stripe at range r and offset x across the line at r + x·cot α, and the return is the
+    // reflectance-weighted centroid of the peak; two parts on surfaces whose ranges differ
+    // by more than the stripe's reading width w·cot α are two peaks, and the stronger is
+    // returned alone (the model's stated rule). Here the stripe is integrated by brute force:
+    // 2000 parallel rays across each return's stripe, each read at its own range and offset,
+    // weighted by its paint's reflectance (nothing where it misses) — against the scan's
+    // model, which finds one edge by bisection and reads each part's range at its middle.
+    // Where the stripe crosses one edge the two agree to the brute force's resolution and
+    // the curvature of a part's range (measured here); where it stays on its own body the return does not
+    // move (a fold within one body, such as a flat end meeting the cylinder, is no edge in
+    // the model).
+    let mut s = clean();
+    let sys = &mut s.instruments.laser.systematics;
+    sys.stripe_width_mm = 0.3;
+    sys.triangulation_angle_deg = 30.0;
+    sys.paint_reflectance = [1.0, 0.3, 0.6, 0.8, 0.2];
+    let (refl, half) = (sys.paint_reflectance, 0.5 * sys.stripe_width_mm);
+    let cot = 1.0 / 30f64.to_radians().tan();
+    let m = Mechanism::from_scenario(&s);
+    let cfg = &s.instruments.laser;
+    let frame = laser_frame(&s, 3);
+    let sweep = simulate_sweep(&s, &RunConditions::draw(&s, 3, "laser")).unwrap();
+    let pose = 3;
+    let scene = Scene::new(&m, &sweep.poses[pose], Some(s.instruments.table.offset_mm));
+    let scan = |errors: &LaserErrors| {
+        let setup = LaserSetup {
+            frame: &frame,
+            errors,
+            pose,
+        };
+        let mut r = rng::stream(3, "test/stripe", 0);
+        scan_laser_with(cfg, &scene, setup, &mut r).unwrap()
+    };
+    let plain = scan(&LaserErrors::none());
+    let edged = scan(&LaserErrors::draw(&cfg.systematics, 3));
+    let (mut crossed, mut untouched, mut worst) = (0usize, 0usize, 0.0f64);
+    let k = 2000;
+    for j in 0..3 {
+        let a = scene.axes[j].direction();
+        assert_eq!(plain.clouds[j].len(), edged.clouds[j].len());
+        for ((p0, p1), t) in plain.clouds[j]
+            .iter()
+            .zip(&edged.clouds[j])
+            .zip(&plain.truth[j])
+        {
+            // The pass's own direction, as the head casts it (not re-derived from the hit,
+            // whose rounding can move a grazing ray across the table's reach).
+            let n = (t.viewpoint - t.hit).normalize();
+            let dir = -n;
+            let measured = (frame.to_base(*p1) - frame.to_base(*p0)).dot(dir);
+            let r0 = (t.hit - t.viewpoint).length();
+            // The stripe's parts: runs of samples on one body (or none).
+            let mut parts: Vec<(Option<usize>, f64, f64, f64)> = Vec::new(); // body, ΣR, ΣR·reading, Σrange
+            let mut counts: Vec<usize> = Vec::new();
+            let mut ranges: Vec<f64> = Vec::with_capacity(k);
+            for i in 0..k {
+                let x = -half + (i as f64 + 0.5) * 2.0 * half / k as f64;
+                let h = scene.cast(t.viewpoint + a * x, dir, 2.0 * cfg.standoff_mm);
+                let body = h.map(|h| h.body.index());
+                if parts.last().is_none_or(|p| p.0 != body) {
+                    parts.push((body, 0.0, 0.0, 0.0));
+                    counts.push(0);
+                }
+                let p = parts.last_mut().unwrap();
+                *counts.last_mut().unwrap() += 1;
+                ranges.push(h.map_or(f64::NAN, |h| h.distance));
+                if let Some(h) = h {
+                    let r = refl[h.body.index()];
+                    p.1 += r;
+                    p.2 += r * (h.distance + x * cot);
+                    p.3 += h.distance;
+                }
+            }
+            match parts.len() {
+                1 => {
+                    assert!(
+                        measured.abs() < 1e-12,
+                        "cloud {j}: a return off every edge moved {measured:e} mm"
+                    );
+                    untouched += 1;
+                }
+                2 => {
+                    let range = |i: usize| parts[i].3 / counts[i] as f64;
+                    let reading = |i: usize| parts[i].2 / parts[i].1;
+                    let (own, other) = if parts[0].0 == Some(t.body.index()) {
+                        (0, 1)
+                    } else {
+                        (1, 0)
+                    };
+                    let predicted = if parts[other].0.is_none() {
+                        reading(own)
+                    } else if (range(other) - range(own)).abs() > 2.0 * half * cot {
+                        if parts[other].1 > parts[own].1 {
+                            reading(other)
+                        } else {
+                            reading(own)
+                        }
+                    } else {
+                        (parts[0].2 + parts[1].2) / (parts[0].1 + parts[1].1)
+                    } - r0;
+                    // The brute force's resolution: one sample of 2000 on the wrong side of
+                    // the edge moves the centroid by at most its share of the offset and of a
+                    // range step of a few millimetres.
+                    let resolution = 2.0 / k as f64 * (cot * half + 5.0);
+                    // The model reads each part's range at its middle: exact for a linear
+                    // profile, off by the part's mean minus its middle where the profile
+                    // curves (a surface seen near grazing).
+                    let first = [0, counts[0]];
+                    let curvature: f64 = (0..2)
+                        .filter(|&i| parts[i].0.is_some())
+                        .map(|i| (range(i) - ranges[first[i] + counts[i] / 2]).abs())
+                        .sum();
+                    let off = (measured - predicted).abs();
+                    assert!(
+                        off < resolution + curvature,
+                        "cloud {j}: edge error {measured:.5} mm, the brute-force stripe {predicted:.5} mm"
+                    );
+                    worst = worst.max(off);
+                    crossed += 1;
+                }
+                _ => {}
+            }
+        }
+    }
+    eprintln!(
+        "stripe edges: {crossed} returns across one edge (worst disagreement {worst:.2e} mm), {untouched} on their own body"
+    );
+    assert!(crossed > 20, "only {crossed} returns across an edge");
+}

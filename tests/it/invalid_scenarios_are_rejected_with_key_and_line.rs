@@ -221,3 +221,87 @@ fn non_positive_loss_scale() {
         &["> 0"],
     );
 }
+
+#[test]
+fn edge_artefact_models_without_their_parameters() {
+    // A stripe needs a triangulation angle and a reflectance per paint.
+    let t = edit(
+        "instruments.laser.systematics",
+        "triangulation_angle_deg",
+        "triangulation_angle_deg = 0.0",
+    );
+    reject(
+        &t,
+        "instruments.laser.systematics.triangulation_angle_deg",
+        "triangulation_angle_deg = 0.0",
+        &["(0, 90)", "0.08"],
+    );
+    let t = edit(
+        "instruments.laser.systematics",
+        "paint_reflectance",
+        "paint_reflectance = [0.86, 0.0, 0.16, 0.78, 0.12]",
+    );
+    reject(
+        &t,
+        "instruments.laser.systematics.paint_reflectance[1]",
+        "paint_reflectance = [0.86, 0.0",
+        &["> 0"],
+    );
+    // Regression: an array element's fault is reported at its own line, not its table's.
+    let t = edit(
+        "instruments.laser.systematics",
+        "paint_range_bias_mm",
+        "paint_range_bias_mm = [0.004, 2.0, 0.005, 0.0, 0.0]",
+    );
+    reject(
+        &t,
+        "instruments.laser.systematics.paint_range_bias_mm[1]",
+        "paint_range_bias_mm = [0.004, 2.0",
+        &["[-1, 1]"],
+    );
+    // A mixing window is bounded (its cost grows with its area) and needs a depth step.
+    let t = edit(
+        "instruments.white_light.systematics",
+        "mixed_depth_window_px",
+        "mixed_depth_window_px = 500.0",
+    );
+    reject(
+        &t,
+        "instruments.white_light.systematics.mixed_depth_window_px",
+        "mixed_depth_window_px = 500.0",
+        &["0 to 64"],
+    );
+    let t = edit(
+        "instruments.white_light.systematics",
+        "depth_edge_mm",
+        "depth_edge_mm = -1.0",
+    );
+    reject(
+        &t,
+        "instruments.white_light.systematics.depth_edge_mm",
+        "depth_edge_mm = -1.0",
+        &["> 0"],
+    );
+    let t = edit(
+        "instruments.white_light.systematics",
+        "depth_edge_removed_fraction",
+        "depth_edge_removed_fraction = 1.5",
+    );
+    reject(
+        &t,
+        "instruments.white_light.systematics.depth_edge_removed_fraction",
+        "depth_edge_removed_fraction = 1.5",
+        &["[0, 1]"],
+    );
+    let t = edit(
+        "instruments.inclinometer",
+        "cable_torque_nmm",
+        "cable_torque_nmm = -0.2",
+    );
+    reject(
+        &t,
+        "instruments.inclinometer.cable_torque_nmm",
+        "cable_torque_nmm = -0.2",
+        &["≥ 0"],
+    );
+}
