@@ -109,8 +109,8 @@ impl Influence {
 pub fn not_modelled() -> Vec<Declared> {
     [
         (
-            "edge artefacts and mixed-depth points",
-            "the laser's artefacts where its line crosses a colour or depth edge, the white light's flying points of mixed depth at silhouettes: not modelled (colours mix at edges; depths do not)",
+            "folds within one body",
+            "the laser stripe's error where it straddles a fold of one body's surface (a flat end meeting the cylinder): not modelled (its edges between bodies and off a surface are)",
         ),
         (
             "tendon friction and hysteresis",
