@@ -417,8 +417,9 @@ impl Cast {
     }
 }
 
-/// Bisections that place an edge across the stripe: to 2⁻¹⁰ of half its width.
-const EDGE_BISECTIONS: usize = 10;
+/// Bisections that place an edge across the stripe: to 2⁻⁷ of half its width (0.3 µm for
+/// paper.toml's stripe, well under the arm's 1 µm resolution), seven rays an edge.
+const EDGE_BISECTIONS: usize = 7;
 
 /// The rays across the stripe of one return: from its origin moved across the line, along
 /// the same direction.

@@ -8,6 +8,7 @@
 use glam::{DMat3, DQuat, DVec2, DVec3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use wide::f64x4;
 
 use crate::rng;
 use crate::scenario::{LaserSystematics, WhiteLightSystematics};
@@ -20,73 +21,114 @@ fn gauss(r: &mut impl Rng) -> f64 {
 /// independent cosines), few enough that a point costs 32 cosines per axis pair.
 const FEATURES: usize = 32;
 
+/// The features in lanes of four: the cosines are evaluated four at a time
+/// (`wide::f64x4::sin_cos`). One libm cosine a feature was a tenth of a laser scan's time and
+/// most of what the systematics added to it (a pose of paper.toml: 230 → 395 ms).
+const LANES: usize = FEATURES / 4;
+
+/// Σ_k amp_k·cos(freq_k·x + phase_k) over one coordinate's lanes.
+fn lane_sum(amp: &[f64x4; LANES], cosines: &[f64x4; LANES]) -> f64 {
+    let mut acc = f64x4::ZERO;
+    for k in 0..LANES {
+        acc = amp[k].mul_add(cosines[k], acc);
+    }
+    acc.reduce_add()
+}
+
+/// Four features' draws as lanes.
+fn lanes(values: &[f64]) -> [f64x4; LANES] {
+    std::array::from_fn(|k| f64x4::new(std::array::from_fn(|l| values[4 * k + l])))
+}
+
 /// A smooth, zero-mean random displacement field over space with a Gaussian covariance
 /// kernel: σ² per coordinate at a point, correlation exp(−d²/(2ℓ²)) between two points d apart
 /// (random Fourier features, Rahimi and Recht 2007: frequencies drawn from the kernel's
 /// spectrum N(0, 1/ℓ²), uniform phases, amplitudes N(0, 2σ²/K)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SmoothField3 {
-    freq: Vec<DVec3>,
-    phase: Vec<f64>,
-    amp: Vec<DVec3>,
+    /// Frequency (per coordinate), phase and amplitude (per coordinate) of each feature.
+    freq: [[f64x4; LANES]; 3],
+    phase: [f64x4; LANES],
+    amp: [[f64x4; LANES]; 3],
 }
 
 impl SmoothField3 {
     pub fn draw(sigma: f64, correlation: f64, r: &mut impl Rng) -> SmoothField3 {
         let a = sigma * (2.0 / FEATURES as f64).sqrt();
-        let mut f = SmoothField3 {
-            freq: Vec::with_capacity(FEATURES),
-            phase: Vec::with_capacity(FEATURES),
-            amp: Vec::with_capacity(FEATURES),
-        };
-        for _ in 0..FEATURES {
-            f.freq
-                .push(DVec3::new(gauss(r), gauss(r), gauss(r)) / correlation);
-            f.phase.push(std::f64::consts::TAU * r.random::<f64>());
-            f.amp.push(DVec3::new(gauss(r), gauss(r), gauss(r)) * a);
+        let (mut freq, mut phase, mut amp) =
+            ([[0.0; FEATURES]; 3], [0.0; FEATURES], [[0.0; FEATURES]; 3]);
+        for k in 0..FEATURES {
+            for f in &mut freq {
+                f[k] = gauss(r) / correlation;
+            }
+            phase[k] = std::f64::consts::TAU * r.random::<f64>();
+            for c in &mut amp {
+                c[k] = gauss(r) * a;
+            }
         }
-        f
+        SmoothField3 {
+            freq: freq.map(|f| lanes(&f)),
+            phase: lanes(&phase),
+            amp: amp.map(|c| lanes(&c)),
+        }
     }
 
     pub fn at(&self, p: DVec3) -> DVec3 {
-        let mut v = DVec3::ZERO;
-        for k in 0..self.freq.len() {
-            v += self.amp[k] * (self.freq[k].dot(p) + self.phase[k]).cos();
-        }
-        v
+        let (x, y, z) = (f64x4::splat(p.x), f64x4::splat(p.y), f64x4::splat(p.z));
+        let cosines: [f64x4; LANES] = std::array::from_fn(|k| {
+            let arg = self.freq[0][k].mul_add(
+                x,
+                self.freq[1][k].mul_add(y, self.freq[2][k].mul_add(z, self.phase[k])),
+            );
+            arg.sin_cos().1
+        });
+        DVec3::new(
+            lane_sum(&self.amp[0], &cosines),
+            lane_sum(&self.amp[1], &cosines),
+            lane_sum(&self.amp[2], &cosines),
+        )
     }
 }
 
 /// [`SmoothField3`] over an image, pixels to pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SmoothField2 {
-    freq: Vec<DVec2>,
-    phase: Vec<f64>,
-    amp: Vec<DVec2>,
+    freq: [[f64x4; LANES]; 2],
+    phase: [f64x4; LANES],
+    amp: [[f64x4; LANES]; 2],
 }
 
 impl SmoothField2 {
     pub fn draw(sigma: f64, correlation: f64, r: &mut impl Rng) -> SmoothField2 {
         let a = sigma * (2.0 / FEATURES as f64).sqrt();
-        let mut f = SmoothField2 {
-            freq: Vec::with_capacity(FEATURES),
-            phase: Vec::with_capacity(FEATURES),
-            amp: Vec::with_capacity(FEATURES),
-        };
-        for _ in 0..FEATURES {
-            f.freq.push(DVec2::new(gauss(r), gauss(r)) / correlation);
-            f.phase.push(std::f64::consts::TAU * r.random::<f64>());
-            f.amp.push(DVec2::new(gauss(r), gauss(r)) * a);
+        let (mut freq, mut phase, mut amp) =
+            ([[0.0; FEATURES]; 2], [0.0; FEATURES], [[0.0; FEATURES]; 2]);
+        for k in 0..FEATURES {
+            for f in &mut freq {
+                f[k] = gauss(r) / correlation;
+            }
+            phase[k] = std::f64::consts::TAU * r.random::<f64>();
+            for c in &mut amp {
+                c[k] = gauss(r) * a;
+            }
         }
-        f
+        SmoothField2 {
+            freq: freq.map(|f| lanes(&f)),
+            phase: lanes(&phase),
+            amp: amp.map(|c| lanes(&c)),
+        }
     }
 
     pub fn at(&self, u: DVec2) -> DVec2 {
-        let mut v = DVec2::ZERO;
-        for k in 0..self.freq.len() {
-            v += self.amp[k] * (self.freq[k].dot(u) + self.phase[k]).cos();
-        }
-        v
+        let (x, y) = (f64x4::splat(u.x), f64x4::splat(u.y));
+        let cosines: [f64x4; LANES] = std::array::from_fn(|k| {
+            let arg = self.freq[0][k].mul_add(x, self.freq[1][k].mul_add(y, self.phase[k]));
+            arg.sin_cos().1
+        });
+        DVec2::new(
+            lane_sum(&self.amp[0], &cosines),
+            lane_sum(&self.amp[1], &cosines),
+        )
     }
 }
 
@@ -612,6 +654,38 @@ mod tests {
     use rand::SeedableRng;
 
     #[test]
+    fn a_smooth_field_has_its_variance_and_its_gaussian_correlation() {
+        // Over many draws, each coordinate at a point has variance σ² and two points d apart
+        // correlate as exp(−d²/(2ℓ²)) (the kernel the features sample), computed here from
+        // the draws alone. 4000 draws: the sampling error of a variance is about 2 %, of a
+        // correlation about 0.02.
+        let (sigma, ell) = (0.5, 40.0);
+        let mut r = rand_chacha::ChaCha12Rng::seed_from_u64(11);
+        let (p, q) = (
+            DVec3::new(3.0, -7.0, 20.0),
+            DVec3::new(3.0 + 30.0, -7.0, 20.0),
+        );
+        let (mut vp, mut vq, mut cov) = (0.0, 0.0, 0.0);
+        let n = 4000;
+        for _ in 0..n {
+            let f = SmoothField3::draw(sigma, ell, &mut r);
+            let (a, b) = (f.at(p), f.at(q));
+            vp += a.x * a.x;
+            vq += b.y * b.y;
+            cov += a.z * b.z;
+        }
+        let (vp, vq, cov) = (vp / n as f64, vq / n as f64, cov / n as f64);
+        let expected = (-(30.0f64 * 30.0) / (2.0 * ell * ell)).exp();
+        assert!((vp / (sigma * sigma) - 1.0).abs() < 0.08, "variance {vp}");
+        assert!((vq / (sigma * sigma) - 1.0).abs() < 0.08, "variance {vq}");
+        assert!(
+            (cov / (sigma * sigma) - expected).abs() < 0.08,
+            "correlation {} against {expected}",
+            cov / (sigma * sigma)
+        );
+    }
+
+    #[test]
     fn a_smooth_field_has_its_declared_rms_and_correlation() {
         // Over many independent draws at two points d apart: the variance per coordinate is
         // σ², and the correlation exp(−d²/2ℓ²).
@@ -673,10 +747,13 @@ mod tests {
         // the midpoint construction splits the lateral change.
         let mut e = WhiteLightErrors::none();
         let delta = 0.5;
+        // One feature of zero frequency and phase (cos = 1) and amplitude δ along x.
+        let mut along_x = [f64x4::ZERO; LANES];
+        along_x[0] = f64x4::new([delta, 0.0, 0.0, 0.0]);
         e.cameras[1].field = Some(SmoothField2 {
-            freq: vec![DVec2::ZERO],
-            phase: vec![0.0],
-            amp: vec![DVec2::new(delta, 0.0)],
+            freq: [[f64x4::ZERO; LANES]; 2],
+            phase: [f64x4::ZERO; LANES],
+            amp: [along_x, [f64x4::ZERO; LANES]],
         });
         let (b, wd, pix) = (200.0, 350.0, 0.08);
         let cams = [
