@@ -27,6 +27,7 @@ use super::inclinometer::Mounted;
 use super::laser::{LaserChain, Pass, ar1};
 use super::noise::Mix;
 use super::scene::{Body, Hit};
+use super::systematics::mixed_hit;
 use super::white_light::WhiteLightChain;
 
 /// The share of each fit's points the guideline lets go (the largest residuals).
@@ -851,18 +852,7 @@ fn white_light_scan(
                 _ => continue,
             }
             let mix = Mix::at(window.as_deref(), iy * cols + ix);
-            let (seen_at, at_edge) = match &mixing {
-                Some(m) => {
-                    let (depth, edge) = m.at(iy * cols + ix);
-                    let moved = Hit {
-                        point: c1 + dir * depth,
-                        distance: depth,
-                        ..hit
-                    };
-                    (moved, edge)
-                }
-                None => (hit, false),
-            };
+            let (seen_at, at_edge) = mixed_hit(mixing.as_ref(), iy * cols + ix, hit, c1, dir);
             let removed = at_edge && chain.errors.removes_at_edge(edge_rng.random::<f64>());
             let measured = chain.measure(&seen_at, dir, ARTEFACT_PAINT, mix, &mut r);
             if let Some(p) = measured.filter(|_| !removed) {

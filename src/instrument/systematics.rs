@@ -11,6 +11,8 @@ use rand_distr::{Distribution, StandardNormal};
 use wide::f64x4;
 
 use crate::rng;
+
+use super::scene::Hit;
 use crate::scenario::{LaserSystematics, WhiteLightSystematics};
 
 fn gauss(r: &mut impl Rng) -> f64 {
@@ -598,6 +600,29 @@ pub struct DepthWindow<'a> {
     /// Weight of grid offset 0, ±1, … ±half.
     weights: Vec<f64>,
     edge_mm: f64,
+}
+
+/// The hit a window-based matcher delivers for grid point `i` of camera 1 (at `camera`,
+/// looking along `dir`), and whether its window straddles a depth edge: the hit moved to the
+/// window's mixed depth along the ray (its surface normal kept for the noise), or the hit
+/// itself when depths are not mixed.
+pub(crate) fn mixed_hit(
+    window: Option<&DepthWindow>,
+    i: usize,
+    hit: Hit,
+    camera: DVec3,
+    dir: DVec3,
+) -> (Hit, bool) {
+    let Some(w) = window else {
+        return (hit, false);
+    };
+    let (depth, edge) = w.at(i);
+    let moved = Hit {
+        point: camera + dir * depth,
+        distance: depth,
+        ..hit
+    };
+    (moved, edge)
 }
 
 impl DepthWindow<'_> {

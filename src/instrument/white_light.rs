@@ -14,7 +14,7 @@ use super::frame::InstrumentFrame;
 use super::laser::PointTruth;
 use super::noise::{Mix, RangeNoise, quantise};
 use super::scene::{Body, Hit, Scene};
-use super::systematics::WhiteLightErrors;
+use super::systematics::{WhiteLightErrors, mixed_hit};
 
 /// The camera pair, base frame, mm.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -429,20 +429,7 @@ fn scan(
                 _ => continue,
             }
             let mix = Mix::at(window.as_deref(), iy * cols + ix);
-            // The depth the matcher delivers: the window's mixed depth along this pixel's ray
-            // (the surface's normal kept for the noise).
-            let (seen_at, at_edge) = match &mixing {
-                Some(m) => {
-                    let (depth, edge) = m.at(iy * cols + ix);
-                    let moved = Hit {
-                        point: c1 + dir * depth,
-                        distance: depth,
-                        ..hit
-                    };
-                    (moved, edge)
-                }
-                None => (hit, false),
-            };
+            let (seen_at, at_edge) = mixed_hit(mixing.as_ref(), iy * cols + ix, hit, c1, dir);
             // The discontinuity filter's draw, for every edge point, before anything can skip
             // it: the stream does not depend on the noise's dropouts.
             let removed = at_edge && setup.errors.removes_at_edge(edge_rng.random::<f64>());
