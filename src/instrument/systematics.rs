@@ -314,7 +314,7 @@ impl LaserErrors {
 
     /// Half the stripe's width, mm, when edge artefacts are modelled.
     pub fn stripe_half_width_mm(&self) -> Option<f64> {
-        (self.terms.stripe_width_mm > 0.0).then(|| 0.5 * self.terms.stripe_width_mm)
+        (self.terms.stripe_width_mm > 0.0).then_some(0.5 * self.terms.stripe_width_mm)
     }
 
     /// The range error (mm along the ray, positive away from the head) of a return on paint
