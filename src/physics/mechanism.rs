@@ -47,6 +47,39 @@ impl JointModel {
     }
 }
 
+/// What rubs beyond the pins' constant friction, and the servo's lost motion (issue 21), in
+/// SI units. [`FrictionModel::none`] is a finger whose tendons carry one tension each.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrictionModel {
+    /// Capstan coefficient of the actuator tendon in its channels.
+    pub actuator_mu: f64,
+    /// Actuator tendon's wrap at each joint with the joint on its lower limit, rad.
+    pub actuator_wrap: [f64; 3],
+    /// Actuator tendon from the pulley to the proximal joint's wrap, m.
+    pub actuator_routing: f64,
+    pub antagonist_mu: f64,
+    pub antagonist_wrap: [f64; 3],
+    pub antagonist_routing: f64,
+    /// Axial stiffness of the antagonist line over its whole free length, N/m.
+    pub antagonist_line_stiffness: f64,
+    /// Each joint's pin radius, m, and its Coulomb coefficient: friction μ·r·|reaction|.
+    pub pin_radius: [f64; 3],
+    pub pin_mu: [f64; 3],
+    /// Lost motion between servo and pulley, rad.
+    pub backlash: f64,
+}
+
+impl FrictionModel {
+    pub fn none() -> FrictionModel {
+        FrictionModel::default()
+    }
+
+    /// Whether any pin's friction depends on its load.
+    pub fn loads_pins(&self) -> bool {
+        (0..3).any(|j| self.pin_mu[j] * self.pin_radius[j] > 0.0)
+    }
+}
+
 /// The whole finger in SI units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mechanism {
@@ -77,6 +110,7 @@ pub struct Mechanism {
     /// Torque on each phalanx from outside the finger (an instrument's cable), about +z,
     /// N·m; reacted by the world, not by the neighbouring phalanx.
     pub external_torques: [f64; 3],
+    pub friction: FrictionModel,
 }
 
 impl Mechanism {
@@ -115,6 +149,18 @@ impl Mechanism {
             gravity: s.physics.gravity_mm_per_s2.map(|a| a * MM),
             clearance: Phalanx::ALL.map(|p| g(p).pin.clearance_mm * MM),
             external_torques: [0.0; 3],
+            friction: FrictionModel {
+                actuator_mu: s.actuator.channel_friction,
+                actuator_wrap: Phalanx::ALL.map(|p| s.joints.get(p).tendon_wrap_deg * DEG),
+                actuator_routing: s.actuator.routing_length_mm * MM,
+                antagonist_mu: s.antagonist.channel_friction,
+                antagonist_wrap: Phalanx::ALL.map(|p| s.joints.get(p).antagonist_wrap_deg * DEG),
+                antagonist_routing: s.antagonist.routing_length_mm * MM,
+                antagonist_line_stiffness: s.antagonist.line_stiffness_n_per_mm / MM,
+                pin_radius: Phalanx::ALL.map(|p| g(p).pin.radius_mm * MM),
+                pin_mu: Phalanx::ALL.map(|p| g(p).pin.friction_coefficient),
+                backlash: s.actuator.backlash_deg * DEG,
+            },
         }
     }
 
@@ -273,34 +319,52 @@ impl Mechanism {
     /// the joint between the channels of both links). The statics keep the nominal hinge: a
     /// clearance of hundredths of a millimetre changes the moment arms by well under 1 %.
     /// Joint angles, the rotations about the pins, are unchanged. `links` in m.
-    pub fn seated_links(
-        &self,
-        links: [LinkPose; 3],
-        tension: f64,
-        antagonist_tension: f64,
-    ) -> [LinkPose; 3] {
+    pub fn seated_links(&self, links: [LinkPose; 3], crossing: [f64; 3]) -> [LinkPose; 3] {
         if self.clearance.iter().all(|c| *c == 0.0) {
             return links;
         }
-        let [gx, gy, _] = self.gravity;
+        let loads = self.pin_loads(links.map(|l| l.axis), crossing);
         let mut out = links;
         let mut shift = DVec3::ZERO;
         for p in 0..3 {
-            if self.clearance[p] > 0.0 {
-                let before = if p == 0 { DVec3::X } else { links[p - 1].axis };
-                let bisector = (before + links[p].axis).normalize_or_zero();
-                let weight: f64 = self.masses[p..].iter().sum();
-                let mut load = -bisector * (tension.max(0.0) + antagonist_tension.max(0.0))
-                    + DVec3::new(gx, gy, 0.0) * weight;
-                load.z = 0.0;
-                // No load, no preferred side: the link stays centred.
-                if load.length() > 1e-12 {
-                    shift += load.normalize() * self.clearance[p];
-                }
+            // No load, no preferred side: the link stays centred.
+            if self.clearance[p] > 0.0 && loads[p].length() > 1e-12 {
+                shift += loads[p].normalize() * self.clearance[p];
             }
             out[p].hinge += shift;
         }
         out
+    }
+
+    /// The force each pin carries, N, in the flexion plane: the weight of the chain from its
+    /// phalanx to the tip and the pull of the tendons crossing the joint (`crossing`: the two
+    /// tendons' tensions summed), which pull that chain towards the base along the bisector of
+    /// the two links the joint joins — an assumption of this model, which has moment arms,
+    /// not tendon paths. `axes`: the phalanges' directions in the base frame.
+    pub fn pin_loads(&self, axes: [DVec3; 3], crossing: [f64; 3]) -> [DVec3; 3] {
+        let [gx, gy, _] = self.gravity;
+        std::array::from_fn(|p| {
+            let before = if p == 0 { DVec3::X } else { axes[p - 1] };
+            let bisector = (before + axes[p]).normalize_or_zero();
+            let weight: f64 = self.masses[p..].iter().sum();
+            let mut load = -bisector * crossing[p].max(0.0) + DVec3::new(gx, gy, 0.0) * weight;
+            load.z = 0.0;
+            load
+        })
+    }
+
+    /// Each pin's friction torque at angles `q` with these crossing tensions (the two
+    /// tendons' summed), N·m: its constant part and μ·r·|load|.
+    pub fn pin_friction(&self, q: &[f64; 3], crossing: [f64; 3]) -> [f64; 3] {
+        let f = &self.friction;
+        let constant = self.joints.clone().map(|j| j.friction);
+        if !f.loads_pins() {
+            return constant;
+        }
+        let phi = Self::absolute_angles(q);
+        let axes = phi.map(|a| DVec3::new(a.cos(), a.sin(), 0.0));
+        let loads = self.pin_loads(axes, crossing);
+        std::array::from_fn(|j| constant[j] + f.pin_mu[j] * f.pin_radius[j] * loads[j].length())
     }
 
     /// Upper bound of the joint-space stiffness of the tendons and springs, N·m/rad: sizes the
@@ -321,7 +385,13 @@ impl Mechanism {
             .sum();
         let anta: f64 = self.joints.iter().map(|j| j.antagonist_arm.powi(2)).sum();
         let springs = self.joints.iter().map(|j| j.stiffness).fold(0.0, f64::max);
-        self.tendon_stiffness * arms + self.antagonist_stiffness * anta + springs
+        // A rubbing tendon's sticking wraps leave a joint against one segment alone, stiffer
+        // than the whole tendon by the ratio of their lengths.
+        let tendon = super::tendon::Tendon::actuator(self)
+            .map_or(self.tendon_stiffness, |t| t.stiffest_segment());
+        let antagonist = super::tendon::Tendon::antagonist(self)
+            .map_or(self.antagonist_stiffness, |t| t.stiffest_segment());
+        tendon * arms + antagonist * anta + springs
     }
 
     /// The softest hinge spring, N·m/rad: sizes the numerical damping.
@@ -364,6 +434,7 @@ mod tests {
             gravity: [0.0, -9.81, 0.0],
             clearance: [0.0; 3],
             external_torques: [0.0; 3],
+            friction: FrictionModel::none(),
         }
     }
 
@@ -409,7 +480,7 @@ mod tests {
         // Without gravity the load is the tendons' pull towards the base, along the bisector
         // of the links each pin joins (the base runs along +x into the proximal pin).
         m.gravity = [0.0; 3];
-        let seated = m.seated_links(nominal, 4.0, 1.5);
+        let seated = m.seated_links(nominal, [5.5; 3]);
         let end = |l: &LinkPose, j: usize| l.hinge + l.axis * m.lengths[j];
         for j in 0..3 {
             assert_eq!(seated[j].axis, nominal[j].axis, "a clearance turns no link");
@@ -439,7 +510,7 @@ mod tests {
         }
         // Slack tendons: each subchain hangs on its pin, displaced along gravity.
         m.gravity = [0.0, -9.81, 0.0];
-        let hanging = m.seated_links(nominal, 0.0, 0.0);
+        let hanging = m.seated_links(nominal, [0.0; 3]);
         let drop = hanging[0].hinge - nominal[0].hinge;
         assert!(
             (drop - DVec3::new(0.0, -20e-6, 0.0)).length() < 1e-15,
@@ -452,7 +523,7 @@ mod tests {
         );
         // No clearance: the links as given, bit for bit.
         m.clearance = [0.0; 3];
-        assert_eq!(m.seated_links(nominal, 4.0, 1.5), nominal);
+        assert_eq!(m.seated_links(nominal, [5.5; 3]), nominal);
     }
 
     #[test]

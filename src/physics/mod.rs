@@ -11,14 +11,16 @@ mod mechanism;
 mod oracle;
 mod run;
 mod sweep;
+mod tendon;
 mod truth;
 mod world;
 
 pub use calibrate::{CalibrationReport, TargetCurves, calibrate, compare_to_target};
 pub use error::PhysicsError;
-pub use mechanism::{JointModel, Mechanism};
-pub use oracle::{equilibrium, oracle_sweep, softest_stiffness};
+pub use mechanism::{FrictionModel, JointModel, Mechanism};
+pub use oracle::{dead_band_excess, equilibrium, oracle_sweep, softest_stiffness};
 pub use run::RunConditions;
 pub use sweep::simulate_sweep;
+pub use tendon::{Tendon, Tendons};
 pub use truth::{LinkPose, TruthPose, TruthSweep};
 pub use world::FingerWorld;

@@ -2,9 +2,16 @@
 //! potential energy inside the joint limits (a projected Newton method with an active set).
 //! It shares the force law with the rapier model ([`Mechanism`]) and nothing else: no rapier,
 //! no time stepping, no friction.
+//!
+//! With friction the quasi-static equilibria at one shaft angle are a set, not a point (a dead
+//! band): [`dead_band_excess`] says by how much a pose misses it, ranging over every tension
+//! the rubbing tendons' wraps allow and every place of the pulley in its backlash, with the
+//! stick–slip history left out (the rapier model's return mapping is not used here).
 
 use super::error::PhysicsError;
 use super::mechanism::Mechanism;
+use super::sweep::STOP_BAND;
+use super::tendon::{self, Tendon};
 
 /// Torque tolerance of the equilibrium, N·m (the finger's torques are of order 1e-2 N·m).
 const TORQUE_TOL: f64 = 1e-12;
@@ -158,4 +165,105 @@ pub fn oracle_sweep(m: &Mechanism, motors: &[f64]) -> Result<Vec<[f64; 3]>, Phys
         out.push(q);
     }
     Ok(out)
+}
+
+/// The least torque, N·m per joint, by which pose `q` at servo angle `motor` (rad) misses being a
+/// quasi-static equilibrium of the finger with its friction: the excess of each joint's net
+/// torque over its pin's friction (for a joint on a stop, only a torque that would lift it off
+/// counts), at the tension distribution, among all the rubbing tendons' wraps allow (each ratio
+/// within e^(±μβ)), and the pulley place, within the backlash, that make it least (the sum of
+/// squares, by compass search from the middle and from both extremes). Zero on every joint: `q`
+/// lies inside the dead band. The pins' friction is evaluated at the tensions tried.
+pub fn dead_band_excess(m: &Mechanism, motor: f64, q: &[f64; 3]) -> [f64; 3] {
+    let actuator = Tendon::actuator(m);
+    let antagonist = Tendon::antagonist(m);
+    let half = 0.5 * m.friction.backlash;
+    let excess = |x: &[f64; 7]| -> [f64; 3] {
+        let pulley = motor + x[6] * half;
+        let act = match &actuator {
+            Some(t) => {
+                let s = t.tensions_at_ratios(
+                    tendon::actuator_drive(m, pulley),
+                    &tendon::actuator_take_up(m, q),
+                    q,
+                    &[x[0], x[1], x[2]],
+                );
+                [s[1], s[2], s[3]]
+            }
+            None => [m.actuator_tension(pulley, q); 3],
+        };
+        let ant = match &antagonist {
+            Some(t) => {
+                let s = t.tensions_at_ratios(
+                    tendon::antagonist_drive(m, pulley),
+                    &tendon::antagonist_take_up(m, q),
+                    q,
+                    &[x[3], x[4], x[5]],
+                );
+                [s[1], s[2], s[3]]
+            }
+            None => [m.antagonist_tension(pulley, q); 3],
+        };
+        let tendons = tendon::joint_torques(m, q, &act, &ant);
+        let springs = m.spring_torques(q);
+        let gravity = m.gravity_torques(q);
+        let external = m.external_joint_torques();
+        let friction = m.pin_friction(q, std::array::from_fn(|j| act[j] + ant[j]));
+        std::array::from_fn(|j| {
+            let tau = tendons[j] + springs[j] + gravity[j] + external[j];
+            let joint = &m.joints[j];
+            if q[j] <= joint.lower + STOP_BAND {
+                (tau - friction[j]).max(0.0)
+            } else if q[j] >= joint.upper - STOP_BAND {
+                (-tau - friction[j]).max(0.0)
+            } else {
+                (tau.abs() - friction[j]).max(0.0)
+            }
+        })
+    };
+    let cost = |x: &[f64; 7]| excess(x).iter().map(|e| e * e).sum::<f64>();
+    // Only the dimensions that exist: a tendon without rubbing, a pulley without backlash.
+    let free: Vec<usize> = (0..7)
+        .filter(|&i| match i {
+            0..=2 => actuator.is_some(),
+            3..=5 => antagonist.is_some(),
+            _ => half > 0.0,
+        })
+        .collect();
+    let mut best = [0.0; 7];
+    let mut best_cost = cost(&best);
+    for start in [0.0, -1.0, 1.0] {
+        let mut x = [0.0; 7];
+        for &i in &free {
+            x[i] = start;
+        }
+        let mut c = cost(&x);
+        let mut step = 0.5;
+        while c > 0.0 && step > 1e-9 {
+            let mut improved = false;
+            for &i in &free {
+                for dir in [-1.0, 1.0] {
+                    let mut y = x;
+                    y[i] = (y[i] + dir * step).clamp(-1.0, 1.0);
+                    let cy = cost(&y);
+                    if cy < c {
+                        x = y;
+                        c = cy;
+                        improved = true;
+                    }
+                }
+            }
+            if !improved {
+                step *= 0.5;
+            }
+        }
+        if c < best_cost {
+            best = x;
+            best_cost = c;
+        }
+        if best_cost == 0.0 {
+            break;
+        }
+    }
+    excess(&best)
 }

@@ -11,7 +11,7 @@ use super::mechanism::Mechanism;
 /// The conditions of one physical sweep, drawn once per run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConditions {
-    /// Multiplier of each hinge's nominal friction.
+    /// Multiplier of each hinge's nominal friction (its constant part and its coefficient).
     pub friction_scale: [f64; 3],
     /// Tendon length offset (positive = slack), m.
     pub tendon_slack: f64,
@@ -96,6 +96,7 @@ impl RunConditions {
         let mut out = m.clone();
         for i in 0..3 {
             out.joints[i].friction *= self.friction_scale[i];
+            out.friction.pin_mu[i] *= self.friction_scale[i];
             let (extra, at) = self.added_masses[i];
             if extra > 0.0 {
                 let total = out.masses[i] + extra;

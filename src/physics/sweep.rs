@@ -10,7 +10,7 @@ use super::truth::{TruthPose, TruthSweep};
 use super::world::FingerWorld;
 
 /// A joint within this angle of a stop counts as resting on it (rad; 0.001°).
-const STOP_BAND: f64 = 1e-3 * std::f64::consts::PI / 180.0;
+pub(crate) const STOP_BAND: f64 = 1e-3 * std::f64::consts::PI / 180.0;
 
 /// Simulates one acquisition run of the scenario's sweep under `run`'s conditions.
 pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, PhysicsError> {
@@ -88,18 +88,16 @@ pub fn simulate_sweep(s: &Scenario, run: &RunConditions) -> Result<TruthSweep, P
                 motor_deg: target_nominal.to_degrees(),
             });
         }
+        let [act, ant] = fw.tendons().crossing(&mech, &q);
+        let [tension, antagonist_tension] = fw.tendons().at_pulley(&mech, &q);
         poses.push(TruthPose {
             motor_commanded: target_nominal,
             motor_actual: motor,
             joints: q,
             inclinations: inclinations(&mech.gravity, &q),
-            links: mech.seated_links(
-                fw.link_poses(),
-                mech.actuator_tension(motor, &q),
-                mech.antagonist_tension(motor, &q),
-            ),
-            tension: mech.actuator_tension(motor, &q),
-            antagonist_tension: mech.antagonist_tension(motor, &q),
+            links: mech.seated_links(fw.link_poses(), std::array::from_fn(|j| act[j] + ant[j])),
+            tension,
+            antagonist_tension,
             settle_steps: steps,
             settled,
         });

@@ -1,10 +1,12 @@
 //! The rapier model: a fixed base and three phalanx bodies chained by revolute multibody
 //! joints about +z (reduced coordinates: the hinges cannot drift apart), with joint limits,
-//! Coulomb pin friction (rapier's per-DoF dry friction) and gravity from rapier. The tendons
-//! and hinge springs are not rapier objects: their torques are computed from the current joint
-//! angles at every step ([`Mechanism::tendon_torques`]) and applied as equal and opposite
-//! torques on the two bodies of each hinge; an external torque (an instrument's cable) acts on
-//! its phalanx alone.
+//! Coulomb pin friction (rapier's per-DoF dry friction, its limit set every step from the pin's
+//! load where the pin's friction depends on it) and gravity from rapier. The tendons and hinge
+//! springs are not rapier objects: their torques are computed from the current joint angles
+//! and the tendons' state at every step ([`Tendons`]: one tension along each tendon, or
+//! segments that stick and slip over their wraps) and applied as equal and opposite torques on
+//! the two bodies of each hinge; an external torque (an instrument's cable) acts on its
+//! phalanx alone.
 //!
 //! The world holds no colliders. The phalanges take part in no contact (cylinders that meet at
 //! a point hinge overlap as soon as the joint flexes; the real phalanges are shaped to clear
@@ -17,6 +19,7 @@ use rapier3d_f64::prelude::*;
 
 use super::error::PhysicsError;
 use super::mechanism::Mechanism;
+use super::tendon::Tendons;
 use super::truth::LinkPose;
 
 /// Damping ratio of the numerical joint damping against the softest hinge spring. Well below
@@ -35,6 +38,10 @@ pub struct FingerWorld {
     tendon_damping: f64,
     /// Motor angle of the previous step, for the shaft speed.
     last_motor: Option<f64>,
+    /// The rubbing tendons' slips and the pulley's place in the backlash.
+    tendons: Tendons,
+    /// The generalized coordinate of each hinge (set once rapier has laid out the DoFs).
+    dofs: [usize; 3],
 }
 
 /// Angle of `child` relative to `parent` about +z.
@@ -114,6 +121,8 @@ impl FingerWorld {
             mech: mech.clone(),
             tendon_damping: 0.0,
             last_motor: None,
+            tendons: Tendons::new(mech),
+            dofs: [0; 3],
         };
         // One step with no tendon force lets rapier settle the multibody's DoF layout (the fixed
         // root collapses to zero DoFs), after which per-DoF settings can be written.
@@ -162,6 +171,7 @@ impl FingerWorld {
         self.tendon_damping = 2.0 * (self.mech.tendon_stiffness * arms2 * armature).sqrt() / arms2;
         let frictions = self.mech.joints.clone().map(|j| j.friction);
         let dofs = self.dofs()?;
+        self.dofs = dofs;
         let mb = self.multibody_mut()?;
         for j in 0..3 {
             mb.damping_mut()[dofs[j]] = damping;
@@ -227,20 +237,33 @@ impl FingerWorld {
         let dt = self.world.integration_parameters.dt;
         let motor_speed = self.last_motor.map_or(0.0, |m| (motor - m) / dt);
         self.last_motor = Some(motor);
-        let tendons = self.mech.tendon_torques(motor, &q);
+        self.tendons.update(&self.mech, motor, &q);
+        let pulley = self.tendons.pulley();
+        let tendons = self.tendons.torques(&self.mech, &q);
         let springs = self.mech.spring_torques(&q);
         // The dashpot acts only on a taut tendon and never makes it push.
         let mut damper = 0.0;
-        if self.mech.actuator_stretch(motor, &q) > 0.0 {
+        if self.mech.actuator_stretch(pulley, &q) > 0.0 {
             let arms: [f64; 3] = std::array::from_fn(|i| self.mech.joints[i].moment_arm(q[i]));
             let rate = self.mech.pulley_radius * motor_speed
                 - (0..3).map(|i| arms[i] * qd[i]).sum::<f64>();
-            let t = self.mech.actuator_tension(motor, &q);
+            let t = self.tendons.at_pulley(&self.mech, &q)[0];
             damper = (self.tendon_damping * rate).max(-t);
         }
         let tau: [f64; 3] = std::array::from_fn(|i| {
             tendons[i] + springs[i] + damper * self.mech.joints[i].moment_arm(q[i])
         });
+        if self.mech.friction.loads_pins() {
+            let [a, n] = self.tendons.crossing(&self.mech, &q);
+            let crossing = std::array::from_fn(|j| a[j] + n[j]);
+            let limits = self.mech.pin_friction(&q, crossing);
+            let dofs = self.dofs;
+            if let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joints[0]) {
+                for j in 0..3 {
+                    mb.frictions_mut()[dofs[j]] = limits[j];
+                }
+            }
+        }
         for h in self.links {
             self.world.bodies[h].reset_torques(false);
         }
@@ -254,6 +277,11 @@ impl FingerWorld {
         }
         self.world.step();
         q
+    }
+
+    /// The tendons' state: their tensions along each segment and the pulley's angle.
+    pub fn tendons(&self) -> &Tendons {
+        &self.tendons
     }
 
     /// The mechanism this world was built from.

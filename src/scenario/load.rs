@@ -1290,6 +1290,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     physical_ranges(s, &mut faults);
     as_built_ranges(s, &mut faults);
     pin_ranges(s, &mut faults);
+    friction_ranges(s, &mut faults);
     work_bounds(s, &mut faults);
     faults
 }
@@ -1537,6 +1538,121 @@ fn pin_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
                 ),
             ));
         }
+    }
+}
+
+/// The tendons' and pins' friction (issue 21). Each figure in a range that keeps a finger on a
+/// bench (a capstan coefficient above 1 or a wrap past a full turn is no channel a tendon
+/// slides in); the ranges are assumptions of digitus.
+fn friction_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    fn check(
+        faults: &mut Vec<(String, String)>,
+        key: String,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        unit: &str,
+    ) {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            faults.push((key, format!("expected {lo}–{hi}{unit}, found {v}")));
+        }
+    }
+    for p in Phalanx::ALL {
+        let j = &s.joints[p];
+        check(
+            faults,
+            format!("joints.{p}.tendon_wrap_deg"),
+            j.tendon_wrap_deg,
+            0.0,
+            360.0,
+            " °",
+        );
+        check(
+            faults,
+            format!("joints.{p}.antagonist_wrap_deg"),
+            j.antagonist_wrap_deg,
+            0.0,
+            360.0,
+            " °",
+        );
+        let pin = &s.phalanges[p].pin;
+        check(
+            faults,
+            format!("phalanges.{p}.pin.radius_mm"),
+            pin.radius_mm,
+            0.0,
+            50.0,
+            " mm",
+        );
+        check(
+            faults,
+            format!("phalanges.{p}.pin.friction_coefficient"),
+            pin.friction_coefficient,
+            0.0,
+            1.0,
+            "",
+        );
+        if pin.friction_coefficient > 0.0 && pin.radius_mm == 0.0 {
+            faults.push((
+                format!("phalanges.{p}.pin.radius_mm"),
+                "expected a pin radius > 0 with a pin friction coefficient: the friction torque is μ·r·|reaction|".into(),
+            ));
+        }
+    }
+    let (a, n) = (&s.actuator, &s.antagonist);
+    check(
+        faults,
+        "actuator.channel_friction".into(),
+        a.channel_friction,
+        0.0,
+        1.0,
+        "",
+    );
+    check(
+        faults,
+        "actuator.routing_length_mm".into(),
+        a.routing_length_mm,
+        1.0,
+        2000.0,
+        " mm",
+    );
+    check(
+        faults,
+        "actuator.backlash_deg".into(),
+        a.backlash_deg,
+        0.0,
+        20.0,
+        " °",
+    );
+    check(
+        faults,
+        "antagonist.channel_friction".into(),
+        n.channel_friction,
+        0.0,
+        1.0,
+        "",
+    );
+    check(
+        faults,
+        "antagonist.routing_length_mm".into(),
+        n.routing_length_mm,
+        1.0,
+        2000.0,
+        " mm",
+    );
+    check(
+        faults,
+        "antagonist.line_stiffness_n_per_mm".into(),
+        n.line_stiffness_n_per_mm,
+        0.0,
+        1e5,
+        " N/mm",
+    );
+    if n.channel_friction > 0.0 && n.line_stiffness_n_per_mm == 0.0 {
+        faults.push((
+            "antagonist.line_stiffness_n_per_mm".into(),
+            "expected the line's stiffness (> 0) with antagonist channel friction: a sticking wrap holds the tension only an elastic line can share out".into(),
+        ));
     }
 }
 

@@ -102,6 +102,12 @@ pub struct PinFit {
     /// link, and everything distal of it, sits displaced by this much in the direction of the
     /// load the pin carries (see `physics::Mechanism::seated_links`).
     pub clearance_mm: f64,
+    /// Radius of the proximal pin, for its load-dependent friction μ·r·|reaction| (issue 21).
+    /// Default 0: no load-dependent friction.
+    pub radius_mm: f64,
+    /// Coulomb coefficient of the proximal pin in its hole (steel in a printed hole: an
+    /// assumption, see paper.toml). Default 0.
+    pub friction_coefficient: f64,
 }
 
 impl PinFit {
@@ -262,6 +268,15 @@ pub struct Joint {
     pub moment_arm_curvature_mm_per_deg2: f64,
     /// Antagonist-tendon moment arm (constant), on the extensor side.
     pub antagonist_moment_arm_mm: f64,
+    /// How far the actuator tendon bends where it crosses this joint, with the joint on its
+    /// lower limit: its wrap over the channel's exit, on which it rubs (capstan law, with
+    /// `actuator.channel_friction`). The bend grows one for one with the flexion, since the
+    /// two links' channels turn with them. Default 0: straight at the lower limit.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tendon_wrap_deg: f64,
+    /// The same for the antagonist tendon (with `antagonist.channel_friction`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub antagonist_wrap_deg: f64,
 }
 
 /// The three hinge pins (`[joints.proximal]` …), each between a phalanx and the body before it.
@@ -279,6 +294,34 @@ pub struct Actuator {
     /// when positive, slack when negative).
     #[serde(default)]
     pub pretension_mm: f64,
+    /// Capstan coefficient μ of the tendon in its channels: across each joint's wrap β the
+    /// tension falls by e^(−μβ) in the direction the tendon slides, and the wrap sticks while
+    /// the ratio stays inside e^(±μβ) (issue 21). Default 0: one tension along the tendon.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub channel_friction: f64,
+    /// Free length of the tendon from the pulley to the proximal joint's wrap; with the
+    /// phalanges' lengths it shares the tendon's compliance out between the segments the wraps
+    /// separate. Matters only with channel friction. Default 100 mm (an assumption: a motor in
+    /// the palm).
+    #[serde(
+        default = "Actuator::default_routing",
+        skip_serializing_if = "Actuator::is_default_routing"
+    )]
+    pub routing_length_mm: f64,
+    /// Lost motion between the servo's shaft and the pulley (gear backlash), as shaft
+    /// rotation: the pulley lags by half of it on the side the tendons' load pulls it to.
+    /// Default 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub backlash_deg: f64,
+}
+
+impl Actuator {
+    fn default_routing() -> f64 {
+        100.0
+    }
+    fn is_default_routing(v: &f64) -> bool {
+        *v == Self::default_routing()
+    }
 }
 
 /// The antagonist (extensor) tendon and the elastic element in series with it (paper §2).
@@ -291,6 +334,23 @@ pub struct Antagonist {
     pub stiffness_n_per_mm: f64,
     /// Tension of the elastic element with the finger open at zero shaft rotation.
     pub preload_n: f64,
+    /// Capstan coefficient of the antagonist line in its channels (see
+    /// `actuator.channel_friction`). Default 0. Needs `line_stiffness_n_per_mm`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub channel_friction: f64,
+    /// Axial stiffness of the antagonist line itself, over its whole free length, in series
+    /// with the elastic element; it shares the compliance out between the segments the wraps
+    /// separate. Used only with channel friction (without, the line counts as inextensible
+    /// beside the elastic element). Default 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub line_stiffness_n_per_mm: f64,
+    /// Free length of the line from the pulley to the proximal joint's wrap, the elastic
+    /// element included. Default 100 mm (an assumption).
+    #[serde(
+        default = "Actuator::default_routing",
+        skip_serializing_if = "Actuator::is_default_routing"
+    )]
+    pub routing_length_mm: f64,
 }
 
 /// Numerical settings of the rapier sweep. They change how fast the finger settles, not where.

@@ -31,5 +31,6 @@ mod run_writes_a_scored_report;
 mod scenarios_extend_a_base;
 mod studies_run_across_machines_as_on_one;
 mod studies_run_from_the_library;
+mod tendon_friction_follows_the_capstan_law;
 mod truth_is_deterministic;
 mod white_light_phalanx_axes_are_recovered;
