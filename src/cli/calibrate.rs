@@ -33,7 +33,7 @@ pub(crate) fn run(
     let original = digitus::input::read_text(path, digitus::input::SCENARIO)
         .with_context(|| format!("{}: cannot read", path.display()))
         .map_err(Failure::Input)?;
-    let fitted = digitus::scenario::rewrite(&original, &report.scenario)
+    let fitted = digitus::scenario::rewrite(&original, &s, &report.scenario)
         .map_err(|e| Failure::Other(anyhow::anyhow!("{}: {e}", path.display())))?;
     match (out, write) {
         (Some(o), _) => {

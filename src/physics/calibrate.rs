@@ -16,7 +16,7 @@ use crate::scenario::Scenario;
 
 use super::error::PhysicsError;
 use super::mechanism::Mechanism;
-use super::oracle::{oracle_sweep, softest_stiffness};
+use super::oracle::{closing_sweep, oracle_sweep, softest_stiffness};
 
 /// Joint-angle curves against motor rotation, in degrees.
 #[derive(Clone, Debug, PartialEq)]
@@ -313,11 +313,23 @@ fn from_params(base: &Mechanism, p: &[f64]) -> Mechanism {
 }
 
 /// Curve residuals (model − target, degrees) followed by moment-arm positivity penalties.
+/// The curves calibration fits: the friction-free equilibria of the oracle, or, for a finger
+/// with a tendon that rubs, load-dependent pin friction or backlash (issue 21), the oracle's
+/// quasi-static closing branch (the pins' constant friction included), since Table 1 is a
+/// closing sweep.
+fn curves(m: &Mechanism, motors: &[f64]) -> Result<Vec<[f64; 3]>, PhysicsError> {
+    if !m.friction.is_on() {
+        oracle_sweep(m, motors)
+    } else {
+        closing_sweep(m, motors)
+    }
+}
+
 fn residuals(m: &Mechanism, target: &TargetCurves) -> Vec<f64> {
     let motors: Vec<f64> = target.motor_deg.iter().map(|d| d.to_radians()).collect();
     let mut out = Vec::with_capacity(3 * motors.len() + 33);
     let mut peak_tension: f64 = 0.0;
-    match oracle_sweep(m, &motors) {
+    match curves(m, &motors) {
         Ok(q) => {
             for ((qk, tk), &motor) in q.iter().zip(&target.joints_deg).zip(&motors) {
                 for i in 0..3 {
@@ -428,7 +440,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
 
 fn curve_stats(m: &Mechanism, target: &TargetCurves) -> Result<([f64; 3], [f64; 3]), PhysicsError> {
     let motors: Vec<f64> = target.motor_deg.iter().map(|d| d.to_radians()).collect();
-    let q = oracle_sweep(m, &motors)?;
+    let q = curves(m, &motors)?;
     let mut sq = [0.0; 3];
     let mut mx = [0.0f64; 3];
     for (qk, tk) in q.iter().zip(&target.joints_deg) {
@@ -442,8 +454,9 @@ fn curve_stats(m: &Mechanism, target: &TargetCurves) -> Result<([f64; 3], [f64; 
     Ok((sq.map(|s| (s / n).sqrt()), mx))
 }
 
-/// Fits the scenario's tendon and spring parameters to `target`. Friction and run-to-run
-/// variation play no part: the fit is to the friction-free equilibrium.
+/// Fits the scenario's tendon and spring parameters to `target`. Run-to-run variation plays no
+/// part; the fit is to the friction-free equilibrium, or with issue 21's friction to the
+/// closing branch (see [`curves`]).
 ///
 /// The cost surface is rough (joint stops put kinks in the curves), so the search is a basin
 /// hop: each round runs LM from the best point so far and from `restarts` perturbations of it,
@@ -526,8 +539,8 @@ pub fn calibrate(
     })
 }
 
-/// RMS and largest difference (degrees, per phalanx) between a scenario's friction-free curves
-/// and a target.
+/// RMS and largest difference (degrees, per phalanx) between the curves calibration fits for a
+/// scenario (see [`curves`]) and a target.
 pub fn compare_to_target(
     s: &Scenario,
     target: &TargetCurves,

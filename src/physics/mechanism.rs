@@ -74,6 +74,15 @@ impl FrictionModel {
         FrictionModel::default()
     }
 
+    /// Whether anything of issue 21 is on: a rubbing tendon, a pin's load-dependent friction or
+    /// backlash (the routing lengths alone change nothing).
+    pub fn is_on(&self) -> bool {
+        self.actuator_mu > 0.0
+            || self.antagonist_mu > 0.0
+            || self.loads_pins()
+            || self.backlash > 0.0
+    }
+
     /// Whether any pin's friction depends on its load.
     pub fn loads_pins(&self) -> bool {
         (0..3).any(|j| self.pin_mu[j] * self.pin_radius[j] > 0.0)

@@ -18,7 +18,7 @@ mod world;
 pub use calibrate::{CalibrationReport, TargetCurves, calibrate, compare_to_target};
 pub use error::PhysicsError;
 pub use mechanism::{FrictionModel, JointModel, Mechanism};
-pub use oracle::{dead_band_excess, equilibrium, oracle_sweep, softest_stiffness};
+pub use oracle::{closing_sweep, dead_band_excess, equilibrium, oracle_sweep, softest_stiffness};
 pub use run::RunConditions;
 pub use sweep::simulate_sweep;
 pub use tendon::{Tendon, Tendons};

@@ -267,3 +267,171 @@ pub fn dead_band_excess(m: &Mechanism, motor: f64, q: &[f64; 3]) -> [f64; 3] {
     }
     excess(&best)
 }
+
+/// Largest shaft step of [`closing_sweep`] between two solves, rad (one degree, the grid of
+/// calibration's targets: each solve starts next to its answer).
+const CLOSING_STEP: f64 = std::f64::consts::PI / 180.0;
+
+/// The quasi-static closing branch of a finger with friction: the shaft turned up through
+/// `motors` (rad, ascending) in steps of at most a degree, the finger following as a
+/// massless one would. At each step every joint whose net torque exceeds its pin's friction
+/// moves the way the excess turns it until the two balance (or it meets a stop); the others
+/// stay where they were. Every rubbing wrap slides towards the pulley (the closing ratio
+/// e^(−μβ)): an assumption of this branch, right while the distal joints take tendon up, and
+/// the pulley lags the servo by half the backlash (the actuator's pull wins). The joints start
+/// on their lower stops. Without any of issue 21's friction this is not the friction-free
+/// [`oracle_sweep`]: the pins' constant friction still holds.
+pub fn closing_sweep(m: &Mechanism, motors: &[f64]) -> Result<Vec<[f64; 3]>, PhysicsError> {
+    let mut q: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
+    let mut out = Vec::with_capacity(motors.len());
+    let mut shaft = motors.first().copied().unwrap_or(0.0);
+    q = friction_step(m, shaft, q)?;
+    for &motor in motors {
+        let steps = ((motor - shaft).abs() / CLOSING_STEP).ceil().max(1.0) as usize;
+        let from = shaft;
+        for k in 1..=steps {
+            shaft = from + (motor - from) * k as f64 / steps as f64;
+            q = friction_step(m, shaft, q)?;
+        }
+        out.push(q);
+    }
+    Ok(out)
+}
+
+/// The net torque on each joint with every rubbing wrap at its closing ratio, and each pin's
+/// friction at those tensions, N·m.
+fn closing_torques(m: &Mechanism, motor: f64, q: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let pulley = motor - 0.5 * m.friction.backlash;
+    let crossing = |t: Option<Tendon>, drive: f64, take_up: [f64; 3], single: f64| match t {
+        Some(t) => {
+            let s = t.tensions_at_ratios(drive, &take_up, q, &[-1.0; 3]);
+            [s[1], s[2], s[3]]
+        }
+        None => [single; 3],
+    };
+    let act = crossing(
+        Tendon::actuator(m),
+        tendon::actuator_drive(m, pulley),
+        tendon::actuator_take_up(m, q),
+        m.actuator_tension(pulley, q),
+    );
+    let ant = crossing(
+        Tendon::antagonist(m),
+        tendon::antagonist_drive(m, pulley),
+        tendon::antagonist_take_up(m, q),
+        m.antagonist_tension(pulley, q),
+    );
+    let tendons = tendon::joint_torques(m, q, &act, &ant);
+    let springs = m.spring_torques(q);
+    let gravity = m.gravity_torques(q);
+    let external = m.external_joint_torques();
+    let tau = std::array::from_fn(|j| tendons[j] + springs[j] + gravity[j] + external[j]);
+    (
+        tau,
+        m.pin_friction(q, std::array::from_fn(|j| act[j] + ant[j])),
+    )
+}
+
+/// Torque tolerance of a closing-branch step, N·m (the friction's torques are of order 1e-3).
+const FRICTION_TOL: f64 = 1e-10;
+
+/// One quasi-static step from `from`: the joints whose torque exceeds their friction move until
+/// it no longer does (Newton on those joints, the others held), never past a stop nor back past
+/// `from` (a joint that would is held where it is, and the rest solved again).
+fn friction_step(m: &Mechanism, motor: f64, from: [f64; 3]) -> Result<[f64; 3], PhysicsError> {
+    let lo: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
+    let hi: [f64; 3] = std::array::from_fn(|i| m.joints[i].upper);
+    // The excess of each moving joint's torque over the friction opposing its way (+1 closes,
+    // −1 opens, 0 held).
+    let excess = |q: &[f64; 3], way: &[f64; 3]| -> [f64; 3] {
+        let (tau, f) = closing_torques(m, motor, q);
+        std::array::from_fn(|j| {
+            if way[j] == 0.0 {
+                0.0
+            } else {
+                tau[j] - way[j] * f[j]
+            }
+        })
+    };
+    // A joint moves where its torque beats its friction and it is free to go that way.
+    let starts = |q: &[f64; 3]| -> [f64; 3] {
+        let (tau, f) = closing_torques(m, motor, q);
+        std::array::from_fn(|j| {
+            if tau[j] > f[j] + FRICTION_TOL && q[j] < hi[j] {
+                1.0
+            } else if tau[j] < -f[j] - FRICTION_TOL && q[j] > lo[j] {
+                -1.0
+            } else {
+                0.0
+            }
+        })
+    };
+    // Where a joint of way `w` may go: not past its stop, not back past where it started.
+    let bound = |i: usize, w: f64, x: f64| {
+        if w > 0.0 {
+            x.clamp(from[i], hi[i])
+        } else {
+            x.clamp(lo[i], from[i])
+        }
+    };
+    let mut q = from;
+    let mut way = starts(&q);
+    if way.iter().all(|w| *w == 0.0) {
+        return Ok(q);
+    }
+    for _ in 0..8 {
+        for _ in 0..MAX_ITER {
+            let e = excess(&q, &way);
+            let idx: Vec<usize> = (0..3).filter(|&j| way[j] != 0.0).collect();
+            let norm = idx.iter().map(|&i| e[i].abs()).fold(0.0, f64::max);
+            if norm < FRICTION_TOL {
+                break;
+            }
+            let n = idx.len();
+            let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
+            for (c, &j) in idx.iter().enumerate() {
+                let h = 1e-7;
+                let (mut a, mut b) = (q, q);
+                a[j] += h;
+                b[j] -= h;
+                let (ea, eb) = (excess(&a, &way), excess(&b, &way));
+                for (r, &i) in idx.iter().enumerate() {
+                    jac[(r, c)] = (ea[i] - eb[i]) / (2.0 * h);
+                }
+            }
+            let rhs = nalgebra::DVector::from_iterator(n, idx.iter().map(|&i| -e[i]));
+            let Some(step) = jac.lu().solve(&rhs) else {
+                break;
+            };
+            let mut alpha = 1.0;
+            let mut moved = false;
+            for _ in 0..40 {
+                let mut trial = q;
+                for (r, &i) in idx.iter().enumerate() {
+                    trial[i] = bound(i, way[i], q[i] + alpha * step[r]);
+                }
+                let et = excess(&trial, &way);
+                let nt = idx.iter().map(|&i| et[i].abs()).fold(0.0, f64::max);
+                if nt < norm {
+                    moved = trial != q;
+                    q = trial;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !moved {
+                break;
+            }
+        }
+        // Balanced, on a stop or held at `from`: the step is done once no joint's torque beats
+        // its friction in a direction it is free to move.
+        way = starts(&q);
+        if way.iter().all(|w| *w == 0.0) {
+            return Ok(q);
+        }
+    }
+    Err(PhysicsError::OracleDiverged {
+        motor_deg: motor.to_degrees(),
+        reason: "the closing branch did not balance the joints' friction".into(),
+    })
+}

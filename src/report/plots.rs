@@ -189,6 +189,9 @@ pub fn figures(r: &RunReport) -> Result<Vec<Figure>, ReportError> {
     }
     out.push(derivatives(r)?);
     out.push(fingertip(r)?);
+    if let Some(h) = &r.hysteresis {
+        out.push(loops(h)?);
+    }
     Ok(out)
 }
 
@@ -220,6 +223,60 @@ fn angles(r: &RunReport) -> Result<Figure, ReportError> {
         })
         .collect();
     draw("angles", "motor rotation (°)", "joint angle (°)", panels)
+}
+
+/// Each joint's hysteresis loop: the nominal finger's angle closing and reopening, and each
+/// source's measured angles both ways (reopening in the lighter shade).
+fn loops(h: &crate::score::Hysteresis) -> Result<Figure, ReportError> {
+    let curve = |ys: &[Option<f64>]| -> Vec<(f64, f64)> {
+        h.motor_deg
+            .iter()
+            .zip(ys)
+            .filter_map(|(x, y)| y.map(|y| (*x, y)))
+            .collect()
+    };
+    let lighter = |c: RGBColor| RGBColor(c.0 / 2 + 128, c.1 / 2 + 128, c.2 / 2 + 128);
+    let panels = Phalanx::ALL
+        .iter()
+        .map(|&p| {
+            let truth = &h.truth[p];
+            let mut series = vec![
+                Series::Line {
+                    label: "truth closing".into(),
+                    colour: TRUTH,
+                    points: curve(&truth.closing_deg),
+                },
+                Series::Line {
+                    label: "truth reopening".into(),
+                    colour: TABLE1,
+                    points: curve(&truth.reopening_deg),
+                },
+            ];
+            for (source, (name, colour)) in SOURCE_STYLE.iter() {
+                let measured = &h.sources[source][p];
+                series.push(Series::Markers {
+                    label: format!("{name} closing"),
+                    colour: *colour,
+                    points: curve(&measured.closing_deg),
+                });
+                series.push(Series::Markers {
+                    label: format!("{name} reopening"),
+                    colour: lighter(*colour),
+                    points: curve(&measured.reopening_deg),
+                });
+            }
+            Panel {
+                title: p.name().into(),
+                series,
+            }
+        })
+        .collect();
+    draw(
+        "hysteresis",
+        "motor rotation (°)",
+        "joint angle (°)",
+        panels,
+    )
 }
 
 /// Fig. 11: the sources' spread, and what run-to-run repeatability alone gives.

@@ -73,6 +73,9 @@ pub fn run_blueprint() -> rr::blueprint::Blueprint {
             TimeSeriesView::new("std dev across sources, Fig. 11 (°)")
                 .with_origin("/std_dev")
                 .into(),
+            TimeSeriesView::new("hysteresis, closing and reopening (°; sweeps that reopen)")
+                .with_origin("/hysteresis")
+                .into(),
         ])
         .into(),
     ]))
@@ -523,11 +526,49 @@ pub fn record_run(
             }
         }
     }
+    if let Some(h) = &report.hysteresis {
+        log_loops(rec, h)?;
+    }
     rec.log_static(
         "summary",
         &rr::TextDocument::from_markdown(run_summary_markdown(report)),
     )
     .map_err(err)
+}
+
+/// Each joint's hysteresis loop, the nominal finger's and each source's, as two series on the
+/// `motor_deg` timeline: closing and reopening, side by side at each shaft angle.
+fn log_loops(rec: &RecordingStream, h: &crate::score::Hysteresis) -> Result<(), ReportError> {
+    let mut series: Vec<(String, &crate::score::JointLoop)> = Vec::new();
+    for p in Phalanx::ALL {
+        series.push((format!("hysteresis/truth/{p}"), &h.truth[p]));
+        for source in Source::ALL {
+            series.push((format!("hysteresis/{source}/{p}"), &h.sources[source][p]));
+        }
+    }
+    for (path, joint_loop) in series {
+        for (way, values) in [
+            ("closing", &joint_loop.closing_deg),
+            ("reopening", &joint_loop.reopening_deg),
+        ] {
+            let entity = format!("{path}/{way}");
+            rec.log_static(
+                entity.as_str(),
+                &rr::SeriesLines::new().with_names([entity.replace('/', " ")]),
+            )
+            .map_err(err)?;
+            for (motor, v) in h.motor_deg.iter().zip(values) {
+                if let Some(v) = v {
+                    rec.reset_time();
+                    rec.set_time_sequence("motor_deg", motor_time(*motor));
+                    rec.log(entity.as_str(), &rr::Scalars::single(*v))
+                        .map_err(err)?;
+                }
+            }
+        }
+    }
+    rec.reset_time();
+    Ok(())
 }
 
 /// Logs one finished trial of a study on the `trial` timeline: each source's RMS error over

@@ -113,8 +113,8 @@ pub fn not_modelled() -> Vec<Declared> {
             "the laser stripe's error where it straddles a fold of one body's surface (a flat end meeting the cylinder): not modelled (its edges between bodies and off a surface are)",
         ),
         (
-            "tendon friction and hysteresis",
-            "channel friction, load-dependent pin friction, an elastic tendon (issue 21): not modelled; the pin friction is constant",
+            "tendon creep",
+            "the tendon's slow stretch under a held load: not modelled. Channel and load-dependent pin friction, the elastic tendon and the servo's backlash are in the truth where the scenario sets them (each source is scored against the finger as they left it), so they enter no term",
         ),
         (
             "temperature",

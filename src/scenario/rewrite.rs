@@ -1,34 +1,45 @@
 //! Writing a changed scenario back into its file without losing the file's comments and
-//! layout: only the values that changed are replaced (and missing keys added).
+//! layout: only the values that changed are replaced, and a key the file does not set is added
+//! only where the value changed (a layer that `extends` another keeps inheriting the rest).
 
 use toml_edit::{DocumentMut, Item, Value};
 
 use super::model::Scenario;
 
-/// The text of `original` with every value that differs in `updated` replaced.
-pub fn rewrite(original: &str, updated: &Scenario) -> Result<String, String> {
+/// The text of `original` (the file `before` was loaded from) with every value that differs in
+/// `updated` written: replaced where the file sets it, added where it does not.
+pub fn rewrite(original: &str, before: &Scenario, updated: &Scenario) -> Result<String, String> {
     let mut doc: DocumentMut = original
         .parse()
         .map_err(|e: toml_edit::TomlError| e.to_string())?;
+    let old: toml::Value = toml::Value::try_from(before).map_err(|e| e.to_string())?;
     let new: toml::Value = toml::Value::try_from(updated).map_err(|e| e.to_string())?;
-    merge(doc.as_table_mut(), &new);
+    merge(doc.as_table_mut(), Some(&old), &new);
     Ok(doc.to_string())
 }
 
-fn merge(table: &mut toml_edit::Table, new: &toml::Value) {
+fn merge(table: &mut toml_edit::Table, old: Option<&toml::Value>, new: &toml::Value) {
     let Some(map) = new.as_table() else { return };
     for (key, value) in map {
         // How a link was built is never rewritten: calibration changes the statics only.
         if key == "as_built" || key == "mesh" || key == "pin" {
             continue;
         }
+        let before = old.and_then(|o| o.get(key));
+        if !table.contains_key(key) && before == Some(value) {
+            // Unchanged and not set here: it stays inherited (or defaulted).
+            continue;
+        }
         match value {
             toml::Value::Table(_) => {
                 if !table.contains_key(key) {
-                    table.insert(key, Item::Table(toml_edit::Table::new()));
+                    // Its header is written only if it gets a value of its own.
+                    let mut t = toml_edit::Table::new();
+                    t.set_implicit(true);
+                    table.insert(key, Item::Table(t));
                 }
                 if let Some(sub) = table.get_mut(key).and_then(Item::as_table_mut) {
-                    merge(sub, value);
+                    merge(sub, before, value);
                 }
             }
             _ => {
@@ -97,18 +108,41 @@ mod tests {
     fn keeps_comments_and_replaces_changed_values_only() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
         let text = std::fs::read_to_string(&path).unwrap();
-        let mut s = super::super::load_str(&text, &path).unwrap();
-        let same = rewrite(&text, &s).unwrap();
+        let before = super::super::load_str(&text, &path).unwrap();
+        let mut s = before.clone();
+        let same = rewrite(&text, &before, &s).unwrap();
         assert_eq!(
             same, text,
             "an unchanged scenario must rewrite to the same text"
         );
         s.joints.medial.spring_stiffness_nmm_per_deg = 1.25;
-        let changed = rewrite(&text, &s).unwrap();
+        let changed = rewrite(&text, &before, &s).unwrap();
         assert!(changed.contains("spring_stiffness_nmm_per_deg = 1.25"));
         assert_eq!(changed.lines().count(), text.lines().count());
         assert!(changed.contains("# §3.1: 18° steps, 11 poses"));
         let back = super::super::load_str(&changed, &path).unwrap();
         assert_eq!(back, s);
+    }
+
+    /// Regression: calibrating a layer (`extends`) wrote every resolved key of its base into
+    /// it, so the layer stopped inheriting.
+    #[test]
+    fn a_layer_gets_only_the_values_that_changed() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let path = dir.join("ideal.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let before = super::super::load_file(&path).unwrap();
+        let mut s = before.clone();
+        s.joints.distal.moment_arm_mm = 4.5;
+        let changed = rewrite(&text, &before, &s).unwrap();
+        let added: Vec<&str> = changed
+            .lines()
+            .filter(|l| !text.lines().any(|t| t == *l))
+            .collect();
+        assert_eq!(
+            added,
+            ["[joints.distal]", "moment_arm_mm = 4.5"],
+            "{changed}"
+        );
     }
 }

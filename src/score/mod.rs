@@ -7,6 +7,7 @@
 
 mod error;
 mod fingertip;
+mod hysteresis;
 mod logistic;
 mod ranges;
 mod report;
@@ -15,6 +16,7 @@ mod stats;
 
 pub use error::ScoreError;
 pub use fingertip::{fingertip_at, fingertip_mm};
+pub use hysteresis::{Hysteresis, JointLoop, hysteresis, loop_pairs};
 pub use logistic::{LogisticFit, fit_logistic};
 pub use ranges::{MotionRange, motion_ranges};
 pub use report::{

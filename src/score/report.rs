@@ -15,6 +15,7 @@ use serde::Serialize;
 use serde::ser::SerializeMap;
 
 use super::fingertip::{fingertip_at, fingertip_mm};
+use super::hysteresis::{Hysteresis, hysteresis};
 use super::logistic::{LogisticFit, fit_logistic};
 use super::ranges::{MotionRange, motion_ranges};
 use super::reproduction::{Reproduction, reproduction};
@@ -140,6 +141,9 @@ pub struct RunReport {
     /// none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub without_systematics_rms_error_deg: Option<PerSource<PerPhalanx<Option<f64>>>>,
+    /// Each joint's loop, closing against reopening, for a sweep that reopens.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hysteresis: Option<Hysteresis>,
 }
 
 /// One source's sweep as scoring needs it: the measured angles per pose (proximal relative to
@@ -212,15 +216,27 @@ pub fn inclinometer_sweep(
     }
 }
 
+/// The laws of eq. 10 over the closing poses: Table 1 is a closing sweep, and a finger that
+/// reopens comes back along another curve (its hysteresis, reported apart).
 fn laws_of(theta: &[f64], rows: &[Option<[f64; 3]>]) -> Laws {
+    let closing = closing_poses(theta);
     PerPhalanx::from_fn(|p| {
-        let (t, y): (Vec<f64>, Vec<f64>) = theta
+        let (t, y): (Vec<f64>, Vec<f64>) = theta[..closing]
             .iter()
             .zip(rows)
             .filter_map(|(t, r)| r.map(|r| (*t, r[p.index()])))
             .unzip();
         fit_logistic(&t, &y).ok()
     })
+}
+
+/// How many poses the sweep spends closing: up to its largest shaft angle, inclusive.
+fn closing_poses(theta: &[f64]) -> usize {
+    theta
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
+        .map_or(0, |(k, _)| k + 1)
 }
 
 /// The three laws' coefficients, if every phalanx has one.
@@ -395,6 +411,7 @@ pub fn report_from(
         &logistic.truth,
     );
     let reproduction = reproduction(&summary, &logistic);
+    let hysteresis = hysteresis(&motor, &nominal_rows, &sources.as_ref().map(|m| m.rows()));
     RunReport {
         scenario: s.name.clone(),
         seed,
@@ -408,5 +425,6 @@ pub fn report_from(
         estimates: None,
         estimate_problems: Vec::new(),
         without_systematics_rms_error_deg: None,
+        hysteresis,
     }
 }

@@ -19,11 +19,7 @@ fn terms_that_cannot_touch_a_source_leave_it_bit_for_bit_and_the_others_add_up()
     let terms = [Influence::LaserNoise, Influence::WhiteLightNoise];
     let b = Run::new(&s).budget(&terms, 4).unwrap();
     assert_eq!(b.terms, ["laser_noise", "white_light_noise"]);
-    assert!(
-        b.not_modelled
-            .iter()
-            .any(|d| d.factor == "tendon friction and hysteresis")
-    );
+    assert!(b.not_modelled.iter().any(|d| d.factor == "tendon creep"));
     for (src, own, other) in [(Source::Laser, 0, 1), (Source::WhiteLight, 1, 0)] {
         for (p, pb) in b.error_deg[src].iter() {
             let pb = pb.as_ref().unwrap_or_else(|| panic!("{src} {p}"));

@@ -5,7 +5,9 @@
 use crate::common;
 
 use digitus::Phalanx;
-use digitus::physics::{Mechanism, RunConditions, TruthSweep, dead_band_excess, simulate_sweep};
+use digitus::physics::{
+    Mechanism, RunConditions, TruthSweep, closing_sweep, dead_band_excess, simulate_sweep,
+};
 use digitus::scenario::{Scenario, Variation};
 
 fn sweep(s: &Scenario) -> TruthSweep {
@@ -328,4 +330,34 @@ fn every_settled_pose_lies_inside_the_oracles_dead_band() {
         "a 3° displacement left only {outside_when_moved} of {} poses outside the band",
         truth.poses.len()
     );
+}
+
+#[test]
+fn a_slowly_closing_finger_settles_on_the_oracles_closing_branch() {
+    // Every kind of friction on, closing at a quasi-static ramp: rapier with its stick–slip
+    // wraps against the oracle's branch with every wrap sliding towards the pulley and every
+    // moving joint against its pin's friction (no time, no return mapping).
+    let mut s = rubbing_finger();
+    s.sweep.reopen = false;
+    s.physics.ramp_deg_per_s = RAMP_DEG_PER_S;
+    let truth = sweep(&s);
+    let m = Mechanism::from_scenario(&s);
+    let motors: Vec<f64> = truth.poses.iter().map(|p| p.motor_commanded).collect();
+    let branch = closing_sweep(&m, &motors).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, (pose, q)) in truth.poses.iter().zip(&branch).enumerate() {
+        assert!(pose.settled, "pose {k} did not settle");
+        for j in 0..3 {
+            let d = (pose.joints[j] - q[j]).to_degrees().abs();
+            assert!(
+                d < 0.05,
+                "pose {k} (motor {:.0}°), joint {j}: rapier {:.4}°, closing branch {:.4}°",
+                pose.motor_commanded.to_degrees(),
+                pose.joints[j].to_degrees(),
+                q[j].to_degrees()
+            );
+            worst = worst.max(d);
+        }
+    }
+    eprintln!("closing branch against a slowly closing rapier finger: {worst:.4}°");
 }
