@@ -175,42 +175,13 @@ pub fn oracle_sweep(m: &Mechanism, motors: &[f64]) -> Result<Vec<[f64; 3]>, Phys
 /// squares, by compass search from the middle and from both extremes). Zero on every joint: `q`
 /// lies inside the dead band. The pins' friction is evaluated at the tensions tried.
 pub fn dead_band_excess(m: &Mechanism, motor: f64, q: &[f64; 3]) -> [f64; 3] {
-    let actuator = Tendon::actuator(m);
-    let antagonist = Tendon::antagonist(m);
+    let rubbing = Rubbing::of(m);
     let half = 0.5 * m.friction.backlash;
     let excess = |x: &[f64; 7]| -> [f64; 3] {
-        let pulley = motor + x[6] * half;
-        let act = match &actuator {
-            Some(t) => {
-                let s = t.tensions_at_ratios(
-                    tendon::actuator_drive(m, pulley),
-                    &tendon::actuator_take_up(m, q),
-                    q,
-                    &[x[0], x[1], x[2]],
-                );
-                [s[1], s[2], s[3]]
-            }
-            None => [m.actuator_tension(pulley, q); 3],
-        };
-        let ant = match &antagonist {
-            Some(t) => {
-                let s = t.tensions_at_ratios(
-                    tendon::antagonist_drive(m, pulley),
-                    &tendon::antagonist_take_up(m, q),
-                    q,
-                    &[x[3], x[4], x[5]],
-                );
-                [s[1], s[2], s[3]]
-            }
-            None => [m.antagonist_tension(pulley, q); 3],
-        };
-        let tendons = tendon::joint_torques(m, q, &act, &ant);
-        let springs = m.spring_torques(q);
-        let gravity = m.gravity_torques(q);
-        let external = m.external_joint_torques();
-        let friction = m.pin_friction(q, std::array::from_fn(|j| act[j] + ant[j]));
+        let fractions = [x[0], x[1], x[2], x[3], x[4], x[5]];
+        let (torque, friction) = torques_at(m, &rubbing, q, motor + x[6] * half, &fractions);
         std::array::from_fn(|j| {
-            let tau = tendons[j] + springs[j] + gravity[j] + external[j];
+            let tau = torque[j];
             let joint = &m.joints[j];
             if q[j] <= joint.lower + STOP_BAND {
                 (tau - friction[j]).max(0.0)
@@ -225,8 +196,8 @@ pub fn dead_band_excess(m: &Mechanism, motor: f64, q: &[f64; 3]) -> [f64; 3] {
     // Only the dimensions that exist: a tendon without rubbing, a pulley without backlash.
     let free: Vec<usize> = (0..7)
         .filter(|&i| match i {
-            0..=2 => actuator.is_some(),
-            3..=5 => antagonist.is_some(),
+            0..=2 => rubbing.actuator.is_some(),
+            3..=5 => rubbing.antagonist.is_some(),
             _ => half > 0.0,
         })
         .collect();
@@ -276,49 +247,75 @@ const CLOSING_STEP: f64 = std::f64::consts::PI / 180.0;
 /// `motors` (rad, ascending) in steps of at most a degree, the finger following as a
 /// massless one would. At each step every joint whose net torque exceeds its pin's friction
 /// moves the way the excess turns it until the two balance (or it meets a stop); the others
-/// stay where they were. Every rubbing wrap slides towards the pulley (the closing ratio
-/// e^(−μβ)): an assumption of this branch, right while the distal joints take tendon up, and
-/// the pulley lags the servo by half the backlash (the actuator's pull wins). The joints start
+/// stay where they were. Every rubbing wrap slides the way closing draws its tendon (the
+/// actuator towards the pulley, the antagonist towards the tip): an assumption of this branch,
+/// right while the joints flex, and the pulley lags the servo by half the backlash (the
+/// actuator's pull wins). The joints start
 /// on their lower stops. Without any of issue 21's friction this is not the friction-free
 /// [`oracle_sweep`]: the pins' constant friction still holds.
 pub fn closing_sweep(m: &Mechanism, motors: &[f64]) -> Result<Vec<[f64; 3]>, PhysicsError> {
+    let rubbing = Rubbing::of(m);
     let mut q: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
     let mut out = Vec::with_capacity(motors.len());
     let mut shaft = motors.first().copied().unwrap_or(0.0);
-    q = friction_step(m, shaft, q)?;
+    q = friction_step(m, &rubbing, shaft, q)?;
     for &motor in motors {
         let steps = ((motor - shaft).abs() / CLOSING_STEP).ceil().max(1.0) as usize;
         let from = shaft;
         for k in 1..=steps {
             shaft = from + (motor - from) * k as f64 / steps as f64;
-            q = friction_step(m, shaft, q)?;
+            q = friction_step(m, &rubbing, shaft, q)?;
         }
         out.push(q);
     }
     Ok(out)
 }
 
-/// The net torque on each joint with every rubbing wrap at its closing ratio, and each pin's
-/// friction at those tensions, N·m.
-fn closing_torques(m: &Mechanism, motor: f64, q: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let pulley = motor - 0.5 * m.friction.backlash;
-    let crossing = |t: Option<Tendon>, drive: f64, take_up: [f64; 3], single: f64| match t {
+/// The tendons of a finger that rub, built once for the many evaluations at one shaft angle.
+struct Rubbing {
+    actuator: Option<Tendon>,
+    antagonist: Option<Tendon>,
+}
+
+impl Rubbing {
+    fn of(m: &Mechanism) -> Rubbing {
+        Rubbing {
+            actuator: Tendon::actuator(m),
+            antagonist: Tendon::antagonist(m),
+        }
+    }
+}
+
+/// The net torque on each joint (N·m, friction left out) and each pin's friction at those
+/// tensions, with the pulley at `pulley` and each rubbing wrap at the ratio e^(f·μβ), f from
+/// `fractions` (the actuator's three wraps, then the antagonist's).
+fn torques_at(
+    m: &Mechanism,
+    rubbing: &Rubbing,
+    q: &[f64; 3],
+    pulley: f64,
+    fractions: &[f64; 6],
+) -> ([f64; 3], [f64; 3]) {
+    let crossing = |t: &Option<Tendon>, drive: f64, take_up: [f64; 3], f: [f64; 3], single| match t
+    {
         Some(t) => {
-            let s = t.tensions_at_ratios(drive, &take_up, q, &[-1.0; 3]);
+            let s = t.tensions_at_ratios(drive, &take_up, q, &f);
             [s[1], s[2], s[3]]
         }
         None => [single; 3],
     };
     let act = crossing(
-        Tendon::actuator(m),
+        &rubbing.actuator,
         tendon::actuator_drive(m, pulley),
         tendon::actuator_take_up(m, q),
+        [fractions[0], fractions[1], fractions[2]],
         m.actuator_tension(pulley, q),
     );
     let ant = crossing(
-        Tendon::antagonist(m),
+        &rubbing.antagonist,
         tendon::antagonist_drive(m, pulley),
         tendon::antagonist_take_up(m, q),
+        [fractions[3], fractions[4], fractions[5]],
         m.antagonist_tension(pulley, q),
     );
     let tendons = tendon::joint_torques(m, q, &act, &ant);
@@ -332,19 +329,38 @@ fn closing_torques(m: &Mechanism, motor: f64, q: &[f64; 3]) -> ([f64; 3], [f64; 
     )
 }
 
+/// The net torque on each joint with every rubbing wrap at its closing ratio and the pulley
+/// half a backlash behind the servo, and each pin's friction, N·m. Closing, the actuator slides
+/// towards the pulley (its tension falls towards the tip, e^(−μβ)) and the antagonist, drawn by
+/// the flexing joints, towards the tip (its tension rises there, e^(+μβ)).
+fn closing_torques(
+    m: &Mechanism,
+    rubbing: &Rubbing,
+    motor: f64,
+    q: &[f64; 3],
+) -> ([f64; 3], [f64; 3]) {
+    let pulley = motor - 0.5 * m.friction.backlash;
+    torques_at(m, rubbing, q, pulley, &[-1.0, -1.0, -1.0, 1.0, 1.0, 1.0])
+}
+
 /// Torque tolerance of a closing-branch step, N·m (the friction's torques are of order 1e-3).
 const FRICTION_TOL: f64 = 1e-10;
 
 /// One quasi-static step from `from`: the joints whose torque exceeds their friction move until
 /// it no longer does (Newton on those joints, the others held), never past a stop nor back past
 /// `from` (a joint that would is held where it is, and the rest solved again).
-fn friction_step(m: &Mechanism, motor: f64, from: [f64; 3]) -> Result<[f64; 3], PhysicsError> {
+fn friction_step(
+    m: &Mechanism,
+    rubbing: &Rubbing,
+    motor: f64,
+    from: [f64; 3],
+) -> Result<[f64; 3], PhysicsError> {
     let lo: [f64; 3] = std::array::from_fn(|i| m.joints[i].lower);
     let hi: [f64; 3] = std::array::from_fn(|i| m.joints[i].upper);
     // The excess of each moving joint's torque over the friction opposing its way (+1 closes,
     // −1 opens, 0 held).
     let excess = |q: &[f64; 3], way: &[f64; 3]| -> [f64; 3] {
-        let (tau, f) = closing_torques(m, motor, q);
+        let (tau, f) = closing_torques(m, rubbing, motor, q);
         std::array::from_fn(|j| {
             if way[j] == 0.0 {
                 0.0
@@ -355,7 +371,7 @@ fn friction_step(m: &Mechanism, motor: f64, from: [f64; 3]) -> Result<[f64; 3], 
     };
     // A joint moves where its torque beats its friction and it is free to go that way.
     let starts = |q: &[f64; 3]| -> [f64; 3] {
-        let (tau, f) = closing_torques(m, motor, q);
+        let (tau, f) = closing_torques(m, rubbing, motor, q);
         std::array::from_fn(|j| {
             if tau[j] > f[j] + FRICTION_TOL && q[j] < hi[j] {
                 1.0

@@ -335,8 +335,8 @@ fn every_settled_pose_lies_inside_the_oracles_dead_band() {
 #[test]
 fn a_slowly_closing_finger_settles_on_the_oracles_closing_branch() {
     // Every kind of friction on, closing at a quasi-static ramp: rapier with its stick–slip
-    // wraps against the oracle's branch with every wrap sliding towards the pulley and every
-    // moving joint against its pin's friction (no time, no return mapping).
+    // wraps against the oracle's branch with every wrap sliding the way closing draws its
+    // tendon and every moving joint against its pin's friction (no time, no return mapping).
     let mut s = rubbing_finger();
     s.sweep.reopen = false;
     s.physics.ramp_deg_per_s = RAMP_DEG_PER_S;
