@@ -327,7 +327,8 @@ impl Mechanism {
     /// assumption of this model, which has moment arms, not tendon paths: the tendon crosses
     /// the joint between the channels of both links). The statics keep the nominal hinge: a
     /// clearance of hundredths of a millimetre changes the moment arms by well under 1 %.
-    /// Joint angles, the rotations about the pins, are unchanged. `links` in m.
+    /// Joint angles, the rotations about the pins, are unchanged. `links` in m; `crossing`:
+    /// the two tendons' tensions summed where they cross each joint, N (see [`Self::pin_loads`]).
     pub fn seated_links(&self, links: [LinkPose; 3], crossing: [f64; 3]) -> [LinkPose; 3] {
         if self.clearance.iter().all(|c| *c == 0.0) {
             return links;
