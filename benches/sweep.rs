@@ -1,9 +1,12 @@
-//! One 11-pose quasi-static sweep of paper.toml in rapier (target ≤ 200 ms), the same with a
-//! tendon that rubs (scenarios/rubbing.toml closing only: issue 21's target, ≤ 200 ms), the
-//! oracle's friction-free sweep for comparison, and its dead-band check of every pose.
+//! One 11-pose quasi-static sweep in rapier of paper.toml (its tendons rub: issue 21's target,
+//! ≤ 200 ms) and of the friction-free ideal.toml, the oracle's sweeps of both for comparison
+//! (the closing branch with friction, the friction-free equilibria), and the dead-band check of
+//! paper.toml's every pose.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use digitus::physics::{Mechanism, RunConditions, dead_band_excess, oracle_sweep, simulate_sweep};
+use digitus::physics::{
+    Mechanism, RunConditions, closing_sweep, dead_band_excess, oracle_sweep, simulate_sweep,
+};
 
 fn load(name: &str) -> digitus::scenario::Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -12,45 +15,43 @@ fn load(name: &str) -> digitus::scenario::Scenario {
     digitus::scenario::load_file(&path).unwrap()
 }
 
-fn paper() -> digitus::scenario::Scenario {
-    load("paper.toml")
-}
-
 fn bench(c: &mut Criterion) {
-    let s = paper();
-    let run = RunConditions::draw(&s, s.seed, "bench");
     let mut g = c.benchmark_group("sweep");
     g.sample_size(20);
-    g.bench_function("rapier_11_poses_paper", |b| {
-        b.iter(|| simulate_sweep(&s, &run).unwrap())
-    });
-    let m = Mechanism::from_scenario(&s);
-    let motors: Vec<f64> = s
-        .sweep
-        .motor_angles_deg()
-        .iter()
-        .map(|d| d.to_radians())
-        .collect();
-    g.bench_function("oracle_11_poses_paper", |b| {
-        b.iter(|| oracle_sweep(&m, &motors).unwrap())
-    });
-    let mut rubbing = load("rubbing.toml");
-    rubbing.sweep.reopen = false;
-    let run = RunConditions::draw(&rubbing, rubbing.seed, "bench");
-    g.bench_function("rapier_11_poses_rubbing", |b| {
-        b.iter(|| simulate_sweep(&rubbing, &run).unwrap())
-    });
-    let truth = simulate_sweep(&rubbing, &run).unwrap();
-    let m = run.apply(&Mechanism::from_scenario(&rubbing));
-    g.bench_function("dead_band_11_poses_rubbing", |b| {
-        b.iter(|| {
-            truth
-                .poses
-                .iter()
-                .map(|p| dead_band_excess(&m, p.motor_actual, &p.joints))
-                .collect::<Vec<_>>()
-        })
-    });
+    for (name, file) in [("paper", "paper.toml"), ("ideal", "ideal.toml")] {
+        let s = load(file);
+        let run = RunConditions::draw(&s, s.seed, "bench");
+        g.bench_function(format!("rapier_11_poses_{name}"), |b| {
+            b.iter(|| simulate_sweep(&s, &run).unwrap())
+        });
+        let m = Mechanism::from_scenario(&s);
+        let motors: Vec<f64> = s
+            .sweep
+            .motor_angles_deg()
+            .iter()
+            .map(|d| d.to_radians())
+            .collect();
+        if m.friction.is_on() {
+            g.bench_function(format!("oracle_closing_11_poses_{name}"), |b| {
+                b.iter(|| closing_sweep(&m, &motors).unwrap())
+            });
+            let truth = simulate_sweep(&s, &run).unwrap();
+            let m = run.apply(&m);
+            g.bench_function(format!("dead_band_11_poses_{name}"), |b| {
+                b.iter(|| {
+                    truth
+                        .poses
+                        .iter()
+                        .map(|p| dead_band_excess(&m, p.motor_actual, &p.joints))
+                        .collect::<Vec<_>>()
+                })
+            });
+        } else {
+            g.bench_function(format!("oracle_11_poses_{name}"), |b| {
+                b.iter(|| oracle_sweep(&m, &motors).unwrap())
+            });
+        }
+    }
     g.finish();
 }
 

@@ -13,6 +13,9 @@ use super::mechanism::Mechanism;
 pub struct RunConditions {
     /// Multiplier of each hinge's nominal friction (its constant part and its coefficient).
     pub friction_scale: [f64; 3],
+    /// Multiplier of each tendon's capstan coefficient in its channels: `[actuator,
+    /// antagonist]`.
+    pub channel_friction_scale: [f64; 2],
     /// Tendon length offset (positive = slack), m.
     pub tendon_slack: f64,
     /// Shaft positioning error of each pose, rad (servo error plus encoder quantisation).
@@ -30,6 +33,7 @@ impl RunConditions {
     pub fn nominal(n_poses: usize) -> Self {
         RunConditions {
             friction_scale: [1.0; 3],
+            channel_friction_scale: [1.0; 2],
             tendon_slack: 0.0,
             motor_errors: vec![0.0; n_poses],
             added_masses: [(0.0, 0.0); 3],
@@ -43,17 +47,7 @@ impl RunConditions {
         let v = &s.variation;
         let n = s.sweep.motor_angles_deg().len();
         let mut r = rng::stream(seed, &format!("physics/{run}"), 0);
-        let friction_scale = std::array::from_fn(|_| {
-            if v.friction_spread > 0.0 {
-                // Log-normal with unit median and the given relative spread.
-                let z: f64 = Normal::new(0.0, v.friction_spread.ln_1p())
-                    .unwrap()
-                    .sample(&mut r);
-                z.exp()
-            } else {
-                1.0
-            }
-        });
+        let friction_scale = std::array::from_fn(|_| log_normal(&mut r, v.friction_spread));
         let tendon_slack = if v.tendon_slack_mm > 0.0 {
             Normal::new(0.0, v.tendon_slack_mm * 1e-3)
                 .unwrap()
@@ -82,8 +76,12 @@ impl RunConditions {
                 quant + e
             })
             .collect();
+        // Drawn last, so that a scenario without this spread keeps every other draw.
+        let channel_friction_scale =
+            std::array::from_fn(|_| log_normal(&mut r, v.channel_friction_spread));
         RunConditions {
             friction_scale,
+            channel_friction_scale,
             tendon_slack,
             motor_errors,
             added_masses: [(0.0, 0.0); 3],
@@ -105,7 +103,20 @@ impl RunConditions {
             }
             out.external_torques[i] += self.added_torques[i];
         }
+        out.friction.actuator_mu *= self.channel_friction_scale[0];
+        out.friction.antagonist_mu *= self.channel_friction_scale[1];
         out.pretension -= self.tendon_slack;
         out
+    }
+}
+
+/// A log-normal multiplier with unit median and relative spread `spread` (1 without a draw
+/// when the spread is nil).
+fn log_normal(r: &mut impl Rng, spread: f64) -> f64 {
+    if spread > 0.0 {
+        let z: f64 = Normal::new(0.0, spread.ln_1p()).unwrap().sample(r);
+        z.exp()
+    } else {
+        1.0
     }
 }

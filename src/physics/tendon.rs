@@ -382,11 +382,18 @@ impl Tendons {
     /// Generalized torques of the two tendons on each joint (positive closes), N·m. Without
     /// rubbing or backlash, exactly [`Mechanism::tendon_torques`].
     pub fn torques(&self, m: &Mechanism, q: &[f64; 3]) -> [f64; 3] {
+        self.torques_of(m, q, &self.crossing_segments(m, q))
+    }
+
+    /// [`Tendons::torques`] from segment tensions already computed by
+    /// [`Tendons::crossing_segments`] at the same state, so that a step computes them once.
+    pub fn torques_of(&self, m: &Mechanism, q: &[f64; 3], segments: &[[f64; 4]; 2]) -> [f64; 3] {
         if self.actuator.is_none() && self.antagonist.is_none() {
             return m.tendon_torques(self.pulley, q);
         }
-        let [a, n] = self.crossing(m, q);
-        joint_torques(m, q, &a, &n)
+        let [a, n] = segments;
+        let crossing = |t: &[f64; 4]| [t[1], t[2], t[3]];
+        joint_torques(m, q, &crossing(a), &crossing(n))
     }
 }
 

@@ -239,7 +239,10 @@ impl FingerWorld {
         self.last_motor = Some(motor);
         self.tendons.update(&self.mech, motor, &q);
         let pulley = self.tendons.pulley();
-        let tendons = self.tendons.torques(&self.mech, &q);
+        // Every segment's tension once per step: the torques, the dashpot's clamp and the pins'
+        // load all read them.
+        let segments = self.tendons.crossing_segments(&self.mech, &q);
+        let tendons = self.tendons.torques_of(&self.mech, &q, &segments);
         let springs = self.mech.spring_torques(&q);
         // The dashpot acts only on a taut tendon and never makes it push.
         let mut damper = 0.0;
@@ -247,15 +250,15 @@ impl FingerWorld {
             let arms: [f64; 3] = std::array::from_fn(|i| self.mech.joints[i].moment_arm(q[i]));
             let rate = self.mech.pulley_radius * motor_speed
                 - (0..3).map(|i| arms[i] * qd[i]).sum::<f64>();
-            let t = self.tendons.at_pulley(&self.mech, &q)[0];
+            let t = segments[0][0];
             damper = (self.tendon_damping * rate).max(-t);
         }
         let tau: [f64; 3] = std::array::from_fn(|i| {
             tendons[i] + springs[i] + damper * self.mech.joints[i].moment_arm(q[i])
         });
         if self.mech.friction.loads_pins() {
-            let [a, n] = self.tendons.crossing(&self.mech, &q);
-            let crossing = std::array::from_fn(|j| a[j] + n[j]);
+            let [a, n] = segments;
+            let crossing = std::array::from_fn(|j| a[j + 1] + n[j + 1]);
             let limits = self.mech.pin_friction(&q, crossing);
             let dofs = self.dofs;
             if let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joints[0]) {

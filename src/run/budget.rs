@@ -17,7 +17,7 @@ impl Influence {
     pub fn perturbs(self) -> &'static str {
         match self {
             Influence::Repeatability => {
-                "[variation] servo_error_deg, friction_spread, tendon_slack_mm, encoder_pulses_per_rev"
+                "[variation] servo_error_deg, friction_spread, channel_friction_spread, tendon_slack_mm, encoder_pulses_per_rev"
             }
             Influence::AsBuilt => "[phalanges.*] as_built, mesh, pin",
             Influence::LaserNoise => {

@@ -714,6 +714,7 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     let v = &s.variation;
     for (f, x) in [
         ("friction_spread", v.friction_spread),
+        ("channel_friction_spread", v.channel_friction_spread),
         ("servo_error_deg", v.servo_error_deg),
         ("tendon_slack_mm", v.tendon_slack_mm),
     ] {
@@ -1787,6 +1788,13 @@ fn physical_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
     within(
         "variation.friction_spread".into(),
         v.friction_spread,
+        0.0,
+        10.0,
+        "(a relative spread)",
+    );
+    within(
+        "variation.channel_friction_spread".into(),
+        v.channel_friction_spread,
         0.0,
         10.0,
         "(a relative spread)",

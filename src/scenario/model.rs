@@ -424,6 +424,10 @@ pub struct Variation {
     /// Relative standard deviation of each hinge's friction torque, per run (log-normal).
     #[serde(default)]
     pub friction_spread: f64,
+    /// Relative standard deviation of each tendon's capstan coefficient in its channels, per
+    /// run (log-normal): a line's lubrication and wear, and how it lies in its channel.
+    #[serde(default)]
+    pub channel_friction_spread: f64,
     /// Standard deviation of the servo's shaft positioning error, drawn per pose.
     #[serde(default)]
     pub servo_error_deg: f64,
@@ -445,6 +449,7 @@ impl Variation {
     pub fn none() -> Self {
         Variation {
             friction_spread: 0.0,
+            channel_friction_spread: 0.0,
             servo_error_deg: 0.0,
             encoder_pulses_per_rev: 0,
             tendon_slack_mm: 0.0,

@@ -9,7 +9,7 @@ use digitus::physics::{Mechanism, TargetCurves, calibrate, compare_to_target, or
 /// A finger with every calibrated value well inside calibration's bounds and no upper stop
 /// reached, so that the target is exactly representable.
 fn known_finger() -> digitus::scenario::Scenario {
-    let mut s = common::paper();
+    let mut s = common::ideal();
     let values = [
         (7.0, -0.06, 0.5, -40.0, 90.0),
         (5.0, -0.03, 0.8, -30.0, 110.0),

@@ -1,5 +1,7 @@
-//! The calibrated paper finger: its friction-free truth follows the Table 1 logistic curves
-//! within 1.5° RMS per phalanx and closes in the sequence of the paper's §6.
+//! The calibrated fingers follow the Table 1 logistic curves within 1.5° RMS per phalanx and
+//! close in the sequence of the paper's §6: paper.toml with its tendons rubbing (calibrated on
+//! the oracle's closing branch with friction) and the friction-free ideal.toml (calibrated on
+//! the friction-free oracle).
 
 use crate::common;
 
@@ -14,8 +16,17 @@ fn table1_target() -> TargetCurves {
     TargetCurves::from_csv(&text, "table1.csv").unwrap()
 }
 
-fn friction_free_paper() -> digitus::scenario::Scenario {
+/// paper.toml's finger as calibrated: every friction of issue 21 on, no run-to-run variation.
+fn paper_finger() -> digitus::scenario::Scenario {
     let mut s = common::paper();
+    s.variation = Variation::none();
+    s
+}
+
+/// ideal.toml's friction-free finger as calibrated: the friction-free oracle has no pin
+/// friction either.
+fn friction_free_finger() -> digitus::scenario::Scenario {
+    let mut s = common::ideal();
     for p in Phalanx::ALL {
         s.joints.get_mut(p).friction_nmm = 0.0;
     }
@@ -23,9 +34,9 @@ fn friction_free_paper() -> digitus::scenario::Scenario {
     s
 }
 
-/// The rapier truth of the friction-free paper finger every 1° from 0 to 180°, degrees.
-fn rapier_curve() -> Vec<[f64; 3]> {
-    let mut s = friction_free_paper();
+/// The rapier truth of `s` every 1° from 0 to 180°, degrees.
+fn rapier_curve(s: &digitus::scenario::Scenario) -> Vec<[f64; 3]> {
+    let mut s = s.clone();
     s.sweep.step_deg = 1.0;
     let sweep = simulate_sweep(&s, &RunConditions::nominal(181)).unwrap();
     assert!(sweep.poses.iter().all(|p| p.settled));
@@ -53,10 +64,10 @@ fn table1_csv_samples_the_papers_logistics_every_degree() {
     }
 }
 
-#[test]
-fn friction_free_truth_is_within_1_5_deg_rms_of_table1() {
+/// Asserts that `s`'s rapier truth lies within 1.5° RMS of Table 1 per phalanx.
+fn assert_within_1_5_deg_rms_of_table1(name: &str, s: &digitus::scenario::Scenario) {
     let target = table1_target();
-    let curve = rapier_curve();
+    let curve = rapier_curve(s);
     assert_eq!(curve.len(), target.joints_deg.len());
     let mut rms = [0.0; 3];
     for (q, t) in curve.iter().zip(&target.joints_deg) {
@@ -65,14 +76,24 @@ fn friction_free_truth_is_within_1_5_deg_rms_of_table1() {
         }
     }
     let rms = rms.map(f64::sqrt);
-    let (oracle_rms, _) = compare_to_target(&friction_free_paper(), &target).unwrap();
+    let (oracle_rms, _) = compare_to_target(s, &target).unwrap();
     eprintln!(
-        "rapier truth, RMS from Table 1: proximal {:.3}°, medial {:.3}°, distal {:.3}° (oracle {oracle_rms:.3?})",
+        "{name}: rapier truth, RMS from Table 1: proximal {:.3}°, medial {:.3}°, distal {:.3}° (oracle {oracle_rms:.3?})",
         rms[0], rms[1], rms[2]
     );
     for (p, r) in Phalanx::ALL.iter().zip(rms) {
-        assert!(r <= 1.5, "{p}: {r:.3}° RMS from Table 1");
+        assert!(r <= 1.5, "{name}, {p}: {r:.3}° RMS from Table 1");
     }
+}
+
+#[test]
+fn paper_truth_with_its_rubbing_tendons_is_within_1_5_deg_rms_of_table1() {
+    assert_within_1_5_deg_rms_of_table1("paper.toml", &paper_finger());
+}
+
+#[test]
+fn friction_free_truth_is_within_1_5_deg_rms_of_table1() {
+    assert_within_1_5_deg_rms_of_table1("ideal.toml", &friction_free_finger());
 }
 
 /// How far each joint turns (degrees) between two motor angles of a 1°-sampled curve.
@@ -114,5 +135,6 @@ fn assert_sequence(name: &str, curve: &[[f64; 3]]) {
 fn closing_sequence_matches_section_6() {
     let table: Vec<[f64; 3]> = (0..=180).map(|t| paper::table1_deg(t as f64)).collect();
     assert_sequence("Table 1", &table);
-    assert_sequence("paper.toml", &rapier_curve());
+    assert_sequence("paper.toml", &rapier_curve(&paper_finger()));
+    assert_sequence("ideal.toml", &rapier_curve(&friction_free_finger()));
 }

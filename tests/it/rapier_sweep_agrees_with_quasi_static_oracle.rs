@@ -41,14 +41,14 @@ fn check(s: &Scenario) -> f64 {
 }
 
 #[test]
-fn paper_finger() {
-    let worst = check(&friction_free(common::paper()));
-    eprintln!("paper: largest rapier–oracle difference {worst:.2e}°");
+fn friction_free_finger() {
+    let worst = check(&friction_free(common::ideal()));
+    eprintln!("ideal: largest rapier–oracle difference {worst:.2e}°");
 }
 
 #[test]
 fn heavy_finger_with_gravity_along_the_finger_and_a_reopening_sweep() {
-    let mut s = friction_free(common::paper());
+    let mut s = friction_free(common::ideal());
     s.name = "heavy".into();
     s.physics.gravity_mm_per_s2 = [-6000.0, -7000.0, 2000.0];
     s.phalanges.proximal.mass_g = 10.0;
@@ -61,7 +61,7 @@ fn heavy_finger_with_gravity_along_the_finger_and_a_reopening_sweep() {
 
 #[test]
 fn stiff_springs_constant_arms_no_gravity_hitting_upper_limits() {
-    let mut s = friction_free(common::paper());
+    let mut s = friction_free(common::ideal());
     s.name = "stiff".into();
     s.physics.gravity_mm_per_s2 = [0.0, 0.0, 0.0];
     for (p, (k, arm)) in Phalanx::ALL
@@ -88,7 +88,7 @@ fn stiff_springs_constant_arms_no_gravity_hitting_upper_limits() {
 /// settles where the oracle, given the same torque, puts it.
 #[test]
 fn a_cable_torque_on_one_phalanx_moves_the_finger_as_its_stiffness_predicts() {
-    let s = friction_free(common::paper());
+    let s = friction_free(common::ideal());
     let angles = s.sweep.motor_angles_deg();
     let n = angles.len();
     let tau = 0.5e-3; // N·m: 0.5 N·mm

@@ -293,21 +293,20 @@ fn joint_stiffness(m: &Mechanism, j: usize, q: f64) -> f64 {
     m.tendon_stiffness * m.joints[j].moment_arm(q).powi(2) + m.joints[j].stiffness
 }
 
-#[test]
-fn every_settled_pose_lies_inside_the_oracles_dead_band() {
-    let s = rubbing_finger();
-    let m = Mechanism::from_scenario(&s);
-    let truth = sweep(&s);
+/// Asserts that every pose of `truth`, settled on the mechanism `m`, lies inside the oracle's
+/// dead band (within 0.01° of joint stiffness), and returns how many poses a 3° displacement of
+/// every free joint takes outside it.
+fn assert_inside_the_dead_band(m: &Mechanism, truth: &TruthSweep, what: &str) -> usize {
     let tolerance = 0.01f64.to_radians();
     let mut outside_when_moved = 0;
     for (k, pose) in truth.poses.iter().enumerate() {
-        assert!(pose.settled, "pose {k} did not settle");
-        let excess = dead_band_excess(&m, pose.motor_actual, &pose.joints);
+        assert!(pose.settled, "{what}: pose {k} did not settle");
+        let excess = dead_band_excess(m, pose.motor_actual, &pose.joints);
         for j in 0..3 {
-            let angle = excess[j] / joint_stiffness(&m, j, pose.joints[j]);
+            let angle = excess[j] / joint_stiffness(m, j, pose.joints[j]);
             assert!(
                 angle < tolerance,
-                "pose {k} (motor {:.0}°), joint {j}: {:.2e} N·m outside the dead band ({:.4}°)",
+                "{what}: pose {k} (motor {:.0}°), joint {j}: {:.2e} N·m outside the dead band ({:.4}°)",
                 pose.motor_commanded.to_degrees(),
                 excess[j],
                 angle.to_degrees()
@@ -320,15 +319,68 @@ fn every_settled_pose_lies_inside_the_oracles_dead_band() {
             let joint = &m.joints[j];
             moved[j] = (moved[j] + 3f64.to_radians()).min(joint.upper);
         }
-        let excess = dead_band_excess(&m, pose.motor_actual, &moved);
-        if (0..3).any(|j| excess[j] / joint_stiffness(&m, j, moved[j]) > 10.0 * tolerance) {
+        let excess = dead_band_excess(m, pose.motor_actual, &moved);
+        if (0..3).any(|j| excess[j] / joint_stiffness(m, j, moved[j]) > 10.0 * tolerance) {
             outside_when_moved += 1;
         }
     }
+    outside_when_moved
+}
+
+#[test]
+fn every_settled_pose_lies_inside_the_oracles_dead_band() {
+    let s = rubbing_finger();
+    let m = Mechanism::from_scenario(&s);
+    let truth = sweep(&s);
+    let outside_when_moved = assert_inside_the_dead_band(&m, &truth, "rubbing finger");
     assert!(
         outside_when_moved * 2 > truth.poses.len(),
         "a 3° displacement left only {outside_when_moved} of {} poses outside the band",
         truth.poses.len()
+    );
+}
+
+#[test]
+fn every_settled_pose_of_paper_toml_lies_inside_the_oracles_dead_band() {
+    // paper.toml's own finger and its own runs, closing and reopening (paper_loop.toml), as
+    // `run` draws them: each scanner's run with its pin and channel friction, pull-in errors and
+    // encoder, and the inclinometer's runs with the sensor's mass and cable on its phalanx.
+    let s = digitus::scenario::load_file(&common::root().join("scenarios/paper_loop.toml"))
+        .expect("paper_loop.toml is valid");
+    assert!(
+        Mechanism::from_scenario(&s).friction.loads_pins(),
+        "paper.toml is the rubbing finger"
+    );
+    let nominal = Mechanism::from_scenario(&s);
+    let mut runs: Vec<(String, RunConditions)> = ["laser", "white_light"]
+        .into_iter()
+        .map(|name| (name.to_string(), RunConditions::draw(&s, s.seed, name)))
+        .collect();
+    runs.push((
+        "nominal".into(),
+        RunConditions::nominal(s.sweep.motor_angles_deg().len()),
+    ));
+    let cfg = &s.instruments.inclinometer;
+    for p in Phalanx::ALL {
+        let name = format!("inclinometer/{}", p.name());
+        let mut run = RunConditions::draw(&s, s.seed, &name);
+        run.added_masses[p.index()] = (
+            cfg.mass_g * 1e-3,
+            cfg.position * s.phalanges.get(p).length_mm * 1e-3,
+        );
+        run.added_torques[p.index()] = cfg.cable_torque_nmm * 1e-3;
+        runs.push((name, run));
+    }
+    let mut moved_out = 0;
+    let mut poses = 0;
+    for (name, run) in &runs {
+        let truth = simulate_sweep(&s, run).unwrap();
+        moved_out += assert_inside_the_dead_band(&run.apply(&nominal), &truth, name);
+        poses += truth.poses.len();
+    }
+    assert!(
+        moved_out * 2 > poses,
+        "a 3° displacement left only {moved_out} of {poses} poses outside the band"
     );
 }
 
