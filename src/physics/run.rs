@@ -120,3 +120,47 @@ fn log_normal(r: &mut impl Rng, spread: f64) -> f64 {
         1.0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Scenario, Variation};
+
+    fn finger(spread: f64) -> Scenario {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ideal.toml");
+        let mut s = crate::scenario::load_file(&path).unwrap();
+        s.variation = Variation {
+            servo_error_deg: 1.0,
+            friction_spread: 0.3,
+            channel_friction_spread: spread,
+            ..Variation::default()
+        };
+        s.actuator.channel_friction = 0.1;
+        s.antagonist.channel_friction = 0.2;
+        s
+    }
+
+    #[test]
+    fn the_channel_spread_scales_each_tendon_and_leaves_every_other_draw_alone() {
+        let off = RunConditions::draw(&finger(0.0), 7, "laser");
+        assert_eq!(off.channel_friction_scale, [1.0; 2]);
+        let on = RunConditions::draw(&finger(0.3), 7, "laser");
+        assert_eq!(on.friction_scale, off.friction_scale);
+        assert_eq!(on.motor_errors, off.motor_errors);
+        let [a, n] = on.channel_friction_scale;
+        assert!(a != 1.0 && n != 1.0 && a != n, "{a} {n}");
+        let m = on.apply(&Mechanism::from_scenario(&finger(0.3)));
+        assert!((m.friction.actuator_mu - 0.1 * a).abs() < 1e-15);
+        assert!((m.friction.antagonist_mu - 0.2 * n).abs() < 1e-15);
+        // Log-normal with unit median and relative spread 0.3: over many runs, the logarithm's
+        // standard deviation is ln 1.3 (within 5 %), its mean near 0.
+        let logs: Vec<f64> = (0..2000)
+            .map(|k| RunConditions::draw(&finger(0.3), k, "laser").channel_friction_scale[0].ln())
+            .collect();
+        let mean = logs.iter().sum::<f64>() / logs.len() as f64;
+        let sd = (logs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (logs.len() - 1) as f64)
+            .sqrt();
+        assert!(mean.abs() < 0.03, "{mean}");
+        assert!((sd / 1.3f64.ln() - 1.0).abs() < 0.05, "{sd}");
+    }
+}

@@ -129,7 +129,7 @@ mod tests {
     #[test]
     fn a_layer_gets_only_the_values_that_changed() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-        let path = dir.join("ideal.toml");
+        let path = dir.join("ci/ideal.toml");
         let text = std::fs::read_to_string(&path).unwrap();
         let before = super::super::load_file(&path).unwrap();
         let mut s = before.clone();

@@ -309,52 +309,33 @@ fn edge_artefact_models_without_their_parameters() {
 #[test]
 fn friction_out_of_range_or_without_what_it_needs() {
     // A capstan coefficient above 1 is no channel a tendon slides in.
-    let t = edit(
-        "actuator",
-        "pretension_mm",
-        "pretension_mm = 0.14\nchannel_friction = 1.5",
-    );
+    let t = edit("actuator", "channel_friction", "channel_friction = 1.5");
     reject(
         &t,
         "actuator.channel_friction",
         "channel_friction = 1.5",
         &["0–1", "1.5"],
     );
-    let t = edit(
-        "joints.medial",
-        "antagonist_moment_arm_mm",
-        "antagonist_moment_arm_mm = 0.5\ntendon_wrap_deg = -5.0",
-    );
+    let t = edit("joints.medial", "tendon_wrap_deg", "tendon_wrap_deg = -5.0");
     reject(
         &t,
         "joints.medial.tendon_wrap_deg",
         "tendon_wrap_deg = -5.0",
         &["0–360"],
     );
-    let t = edit(
-        "actuator",
-        "pretension_mm",
-        "pretension_mm = 0.14\nbacklash_deg = nan",
-    );
+    let t = edit("actuator", "backlash_deg", "backlash_deg = nan");
     reject(&t, "actuator.backlash_deg", "backlash_deg = nan", &["NaN"]);
     // Load-dependent pin friction needs the pin's radius; a rubbing antagonist needs an
-    // extensible line. Both faults name the key that is missing, at its table.
-    let t = edit(
-        "phalanges.medial.pin",
-        "clearance_mm",
-        "clearance_mm = 0.03\nfriction_coefficient = 0.2",
-    );
+    // extensible line. Both faults name the key that is missing, at its table: paper.toml's
+    // pins and antagonist without it.
+    let t = edit("phalanges.medial.pin", "radius_mm", "");
     reject(
         &t,
         "phalanges.medial.pin.radius_mm",
         "[phalanges.medial.pin]",
         &["μ·r·|reaction|"],
     );
-    let t = edit(
-        "antagonist",
-        "preload_n",
-        "preload_n = 0.01\nchannel_friction = 0.1",
-    );
+    let t = edit("antagonist", "line_stiffness_n_per_mm", "");
     reject(
         &t,
         "antagonist.line_stiffness_n_per_mm",

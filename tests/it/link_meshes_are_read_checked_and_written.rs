@@ -10,8 +10,8 @@ use digitus::scenario::load_file;
 
 use crate::common::{digitus, root, succeeds};
 
-/// The medial phalanx of paper.toml as built and on its pins, every other link nominal, at
-/// ci/ideal.toml's sampling: `dir/asbuilt.toml`.
+/// The medial phalanx of paper.toml as built and on its pins (without their friction), every
+/// other link nominal, at ci/ideal.toml's sampling: `dir/asbuilt.toml`.
 fn medial_as_built(dir: &Path) -> PathBuf {
     let paper = std::fs::read_to_string(root().join("scenarios/paper.toml")).unwrap();
     let start = paper.find("[phalanges.medial.as_built]").unwrap();
@@ -22,7 +22,13 @@ fn medial_as_built(dir: &Path) -> PathBuf {
         format!(
             "extends = \"{}\"\nname = \"asbuilt\"\n\n{}\n",
             root().join("scenarios/ci/ideal.toml").display(),
-            &paper[start..end]
+            // The link's geometry and its seat on the pins, not the pin's friction (ci/ideal's
+            // finger is the friction-free one).
+            paper[start..end]
+                .lines()
+                .filter(|l| !l.starts_with("radius_mm") && !l.starts_with("friction_coefficient"))
+                .collect::<Vec<_>>()
+                .join("\n")
         ),
     )
     .unwrap();
