@@ -158,8 +158,8 @@ mod tests {
             .map(|k| RunConditions::draw(&finger(0.3), k, "laser").channel_friction_scale[0].ln())
             .collect();
         let mean = logs.iter().sum::<f64>() / logs.len() as f64;
-        let sd = (logs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (logs.len() - 1) as f64)
-            .sqrt();
+        let sd =
+            (logs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (logs.len() - 1) as f64).sqrt();
         assert!(mean.abs() < 0.03, "{mean}");
         assert!((sd / 1.3f64.ln() - 1.0).abs() < 0.05, "{sd}");
     }
