@@ -154,12 +154,9 @@ impl InclinometerSensor {
     }
 }
 
-/// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
-pub fn read_inclinometer(
-    s: &Scenario,
-    seed: u64,
-    mounting: Phalanx,
-) -> Result<InclinometerRun, InstrumentError> {
+/// The physical run of the sweep with the inclinometer on `mounting`: the run's variation, the
+/// sensor's mass on that phalanx and its cable's torque, and that torque (N·mm) as drawn.
+pub fn inclinometer_run(s: &Scenario, seed: u64, mounting: Phalanx) -> (RunConditions, f64) {
     let cfg = &s.instruments.inclinometer;
     let name = format!("inclinometer/{}", mounting.name());
     let mut run = RunConditions::draw(s, seed, &name);
@@ -175,6 +172,19 @@ pub fn read_inclinometer(
         &mut rng::stream(seed, &format!("instrument/{name}/cable"), 0),
     );
     run.added_torques[j] = cable_torque_nmm * 1e-3;
+    (run, cable_torque_nmm)
+}
+
+/// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
+pub fn read_inclinometer(
+    s: &Scenario,
+    seed: u64,
+    mounting: Phalanx,
+) -> Result<InclinometerRun, InstrumentError> {
+    let cfg = &s.instruments.inclinometer;
+    let name = format!("inclinometer/{}", mounting.name());
+    let (mut run, cable_torque_nmm) = inclinometer_run(s, seed, mounting);
+    let j = mounting.index();
     let sweep = simulate_sweep(s, &run)?;
     let unloaded = if cfg.mass_g > 0.0 || cable_torque_nmm != 0.0 {
         run.added_masses[j] = (0.0, 0.0);

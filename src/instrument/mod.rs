@@ -31,7 +31,7 @@ pub use acquire::{
 };
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
-pub use inclinometer::{InclinometerRun, InclinometerSensor, read_inclinometer};
+pub use inclinometer::{InclinometerRun, InclinometerSensor, inclinometer_run, read_inclinometer};
 pub use laser::{
     LaserScan, LaserSetup, PointTruth, check_laser, laser_point_sigmas, scan_laser,
     scan_laser_points, scan_laser_with,

@@ -5,6 +5,7 @@
 use crate::common;
 
 use digitus::Phalanx;
+use digitus::instrument::inclinometer_run;
 use digitus::physics::{
     Mechanism, RunConditions, TruthSweep, closing_sweep, dead_band_excess, simulate_sweep,
 };
@@ -360,16 +361,9 @@ fn every_settled_pose_of_paper_toml_lies_inside_the_oracles_dead_band() {
         "nominal".into(),
         RunConditions::nominal(s.sweep.motor_angles_deg().len()),
     ));
-    let cfg = &s.instruments.inclinometer;
     for p in Phalanx::ALL {
-        let name = format!("inclinometer/{}", p.name());
-        let mut run = RunConditions::draw(&s, s.seed, &name);
-        run.added_masses[p.index()] = (
-            cfg.mass_g * 1e-3,
-            cfg.position * s.phalanges.get(p).length_mm * 1e-3,
-        );
-        run.added_torques[p.index()] = cfg.cable_torque_nmm * 1e-3;
-        runs.push((name, run));
+        let (run, _) = inclinometer_run(&s, s.seed, p);
+        runs.push((format!("inclinometer/{}", p.name()), run));
     }
     let mut moved_out = 0;
     let mut poses = 0;
