@@ -132,10 +132,12 @@ fn a_palmar_ramp_tilts_the_axis_as_the_linearised_fit_predicts() {
 
 /// ci/ideal.toml with the medial link's pins at `offset` (mm, link frame) from its body's axis,
 /// the laser without noise or outliers, and the chain fit with the squared loss.
-fn pinned(offset: [f64; 2]) -> Scenario {
+fn pinned(offset: [f64; 2], links: &[Phalanx]) -> Scenario {
     let mut s =
         digitus::scenario::load_file(&common::root().join("scenarios/ci/ideal.toml")).unwrap();
-    s.phalanges.medial.pin.offset_mm = offset;
+    for &p in links {
+        s.phalanges[p].pin.offset_mm = offset;
+    }
     let laser = &mut s.instruments.laser;
     laser.range_noise_mm = 0.0;
     laser.outlier_fraction = 0.0;
@@ -235,8 +237,8 @@ fn least_squares_chain(
 
 /// Over every pose: the medial and distal joints' angles (truth, degrees) and their errors as
 /// the pipeline's chain fit makes them and as the least-squares chain predicts, degrees.
-fn pin_errors(offset: [f64; 2]) -> Vec<([f64; 2], [f64; 2], [f64; 2])> {
-    let s = pinned(offset);
+fn pin_errors(offset: [f64; 2], links: &[Phalanx]) -> Vec<([f64; 2], [f64; 2], [f64; 2])> {
+    let s = pinned(offset, links);
     let finger = NominalFinger::from_scenario(&s);
     let settings = ReconstructSettings::from(&s.reconstruct).fit;
     let run = acquire_laser(&s, 7, None).unwrap();
@@ -305,8 +307,8 @@ fn pin_errors(offset: [f64; 2]) -> Vec<([f64; 2], [f64; 2], [f64; 2])> {
 /// much.
 #[test]
 fn a_pin_offset_biases_the_joints_as_the_least_squares_chain_of_the_same_points_predicts() {
-    let across = pin_errors([0.0, 0.1]);
-    let along = pin_errors([0.1, 0.0]);
+    let across = pin_errors([0.0, 0.1], &[Phalanx::Medial]);
+    let along = pin_errors([0.1, 0.0], &[Phalanx::Medial]);
     let largest = |e: &[([f64; 2], [f64; 2], [f64; 2])]| {
         e.iter()
             .flat_map(|(_, f, _)| f.iter().map(|x| x.abs()))
@@ -350,4 +352,53 @@ fn a_pin_offset_biases_the_joints_as_the_least_squares_chain_of_the_same_points_
         largest(&along),
         largest(&across)
     );
+}
+
+/// Every link's holes off its axis alike (a print whose bores all land e towards the palm):
+/// the links' axes stay parallel to their pin lines, and two neighbours' axes, each e off its
+/// own pin line, miss each other at their common pin by e·|y_i − y_(i+1)| = 2e·sin(θ/2) of that
+/// joint. Zero for a straight finger, the mismatch, and so what the chain's continuity makes of
+/// it, grows with the joint angle; the least-squares chain of the same points says by how much.
+#[test]
+fn pin_offsets_on_every_link_give_joint_errors_that_grow_with_the_joint_angle() {
+    let e = 0.1;
+    let errors = pin_errors([0.0, e], &Phalanx::ALL);
+    for (k, (truth, fitted, predicted)) in errors.iter().enumerate() {
+        eprintln!(
+            "every link {e} mm across, pose {k}: joints {:.1}/{:.1}°, fitted error {:.5}/{:.5}°, predicted {:.5}/{:.5}°",
+            truth[0], truth[1], fitted[0], fitted[1], predicted[0], predicted[1]
+        );
+        for j in 0..2 {
+            assert!(
+                (fitted[j] - predicted[j]).abs() <= 0.01 * predicted[j].abs() + 2e-5,
+                "pose {k}, joint {j}: fitted {}°, predicted {}°",
+                fitted[j],
+                predicted[j]
+            );
+        }
+    }
+    // The mismatch grows as 2e·sin(θ/2); its part across the neighbour, which only turning it
+    // can take up (the part along it slides the tube), as e·(1 − cos θ), faster still. So each
+    // joint's error at its most flexed pose exceeds its error at its least flexed by at least
+    // the ratio of the mismatches (measured: 35 and 56 times, against 5.8 and 6.3).
+    for j in 0..2 {
+        let by_angle = |pick: fn(f64, f64) -> bool| {
+            errors
+                .iter()
+                .map(|(t, f, _)| (t[j], f[j].abs()))
+                .reduce(|a, b| if pick(b.0, a.0) { b } else { a })
+                .unwrap()
+        };
+        let (open_angle, open) = by_angle(|a, b| a < b);
+        let (flexed_angle, flexed) = by_angle(|a, b| a > b);
+        let grows = (flexed_angle / 2.0).to_radians().sin() / (open_angle / 2.0).to_radians().sin();
+        assert!(
+            grows > 3.0,
+            "joint {j}: poses from {open_angle}° to {flexed_angle}° only"
+        );
+        assert!(
+            flexed > grows * open,
+            "joint {j}: {open}° at {open_angle:.1}°, {flexed}° at {flexed_angle:.1}° (mismatch ×{grows:.1})"
+        );
+    }
 }
