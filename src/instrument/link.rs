@@ -3,14 +3,17 @@
 //!
 //! A link is the nominal cylinder (cast in closed form, `scene.rs`), a procedural as-built
 //! surface tessellated from `[phalanges.<name>.as_built]`, or the user's mesh. Meshes are cast
-//! through parry's `TriMesh` (a BVH over the triangles), after a test against the mesh's
+//! through the hierarchy of boxes below, four rays at a time, after a test against the mesh's
 //! bounding box in the link frame, which most rays of a scan miss.
 //!
-//! The procedural surface is r(x, azimuth) about a centre line, azimuth measured about x from
-//! +y (palmar) towards +z, sampled on a grid of about `tessellation_mm` and closed by two fans.
-//! What it does not model: pin bosses and fillets, the interleaving of a clevis fork and its
-//! tongue (both knuckles share one rounded envelope about the pin), and pins off the nominal
-//! axis or loose in their holes.
+//! The procedural body is r(x, azimuth) about a centre line, azimuth measured about x from +y
+//! (palmar) towards +z, sampled on a grid of about `tessellation_mm` and closed by two fans; a
+//! tongue is that body cut to its width. A fork's prongs and the pin bosses are closed shells of
+//! their own, overlapping the body: the link is the union, and a ray's nearest hit on any shell
+//! is where it enters it. The pins' offsets and clearance place the body in its link frame
+//! (`Links::body_origin`, `physics::mechanism`), not here. What it does not model: fillets at
+//! the bosses' feet, the pin holes (hidden under the bosses and the tongue), and a chamfer or
+//! round on any outside edge.
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -169,8 +172,8 @@ struct Tri {
     e2: DVec3,
 }
 
-/// The triangles of a mesh under a binary hierarchy of boxes, split at the median of the
-/// longest axis down to [`LEAF`] triangles.
+/// The triangles of a mesh under a binary hierarchy of boxes, split by the surface-area
+/// heuristic ([`split`]) down to [`LEAF`] triangles.
 ///
 /// Its own rather than parry's `TriMesh`: on paper.toml's as-built finger (233 000 triangles)
 /// parry's general BVH walk (a generic box cast at every node) was half of a run, which took
@@ -191,10 +194,106 @@ const LEAF: usize = 8;
 /// above the rounding of the edge tests (1e-16).
 const EDGE: f64 = 1e-9;
 
+/// Bins per axis of the surface-area heuristic.
+const BINS: usize = 16;
+
+/// Below this depth the hierarchy splits at the median: the heuristic may peel a few triangles
+/// off at a time, the median halves, so a walk's stack of [`STACK`] entries always suffices
+/// (at most 5 M triangles: 32 + 20 levels).
+const SAH_DEPTH: usize = 32;
+
+/// Entries of a walk's stack: one more than the hierarchy's depth.
+const STACK: usize = 64;
+
+/// A triangle while the hierarchy is built: centroid, corner and edges, bounds.
+type Building = (DVec3, Tri, DVec3, DVec3);
+
+/// Half the surface area of the box `lo`–`hi`.
+fn half_area(lo: DVec3, hi: DVec3) -> f64 {
+    let d = hi - lo;
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+/// Splits `part` (centroids within `clo`–`chi`) in two, reordering it so the lower part comes
+/// first: the split axis and the lower part's length. The split is the binned surface-area
+/// heuristic's ([`BINS`] bins of the centroids a axis, the plane between two bins that least
+/// makes area × triangles summed over both sides), or the median along the longest axis where
+/// every centroid falls in one bin or below [`SAH_DEPTH`] (so that no mesh, however uneven, makes
+/// the hierarchy deeper than a walk's stack). On paper.toml's links the heuristic's boxes hug the curved
+/// surface patches closer than the median's slabs (docs/performance.md).
+fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize, usize) {
+    let n = part.len();
+    let ext = chi - clo;
+    let bin = |c: DVec3, axis: usize| {
+        (((c[axis] - clo[axis]) * (BINS as f64 / ext[axis])) as usize).min(BINS - 1)
+    };
+    let mut best: Option<(f64, usize, usize)> = None;
+    for axis in 0..3 {
+        if !(ext[axis] > 0.0) || depth >= SAH_DEPTH {
+            continue;
+        }
+        let mut count = [0usize; BINS];
+        let mut blo = [DVec3::INFINITY; BINS];
+        let mut bhi = [DVec3::NEG_INFINITY; BINS];
+        for (c, _, l, h) in part.iter() {
+            let b = bin(*c, axis);
+            count[b] += 1;
+            blo[b] = blo[b].min(*l);
+            bhi[b] = bhi[b].max(*h);
+        }
+        // The cost of bins k.. as one side, from the top down.
+        let mut upper = [0.0; BINS];
+        let (mut lo, mut hi, mut m) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
+        for k in (1..BINS).rev() {
+            m += count[k];
+            lo = lo.min(blo[k]);
+            hi = hi.max(bhi[k]);
+            upper[k] = if m > 0 {
+                half_area(lo, hi) * m as f64
+            } else {
+                0.0
+            };
+        }
+        let (mut lo, mut hi, mut m) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
+        for k in 0..BINS - 1 {
+            m += count[k];
+            lo = lo.min(blo[k]);
+            hi = hi.max(bhi[k]);
+            if m == 0 || m == n {
+                continue;
+            }
+            let cost = half_area(lo, hi) * m as f64 + upper[k + 1];
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, k + 1));
+            }
+        }
+    }
+    let Some((_, axis, first_upper)) = best else {
+        let axis = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let mid = n / 2;
+        part.select_nth_unstable_by(mid, |p, q| p.0[axis].total_cmp(&q.0[axis]));
+        return (axis, mid);
+    };
+    let mut mid = 0;
+    for j in 0..n {
+        if bin(part[j].0, axis) < first_upper {
+            part.swap(mid, j);
+            mid += 1;
+        }
+    }
+    (axis, mid)
+}
+
 impl Bvh {
     fn new(m: &TriangleMesh) -> Bvh {
         let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
-        let mut order: Vec<(DVec3, Tri, DVec3, DVec3)> = m
+        let mut order: Vec<Building> = m
             .triangles
             .iter()
             .map(|t| {
@@ -215,8 +314,8 @@ impl Bvh {
             count: 0,
             axis: 0,
         });
-        let mut work = vec![(0usize, 0usize, order.len())];
-        while let Some((at, start, end)) = work.pop() {
+        let mut work = vec![(0usize, 0usize, order.len(), 0usize)];
+        while let Some((at, start, end, depth)) = work.pop() {
             let part = &mut order[start..end];
             let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
             let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
@@ -236,16 +335,7 @@ impl Bvh {
                 nodes[at].count = part.len() as u16;
                 continue;
             }
-            let ext = chi - clo;
-            let axis = if ext.x >= ext.y && ext.x >= ext.z {
-                0
-            } else if ext.y >= ext.z {
-                1
-            } else {
-                2
-            };
-            let mid = part.len() / 2;
-            part.select_nth_unstable_by(mid, |p, q| p.0[axis].total_cmp(&q.0[axis]));
+            let (axis, mid) = split(part, clo, chi, depth);
             let left = nodes.len();
             for _ in 0..2 {
                 nodes.push(Node {
@@ -258,8 +348,8 @@ impl Bvh {
             }
             nodes[at].first = left as u32;
             nodes[at].axis = axis as u16;
-            work.push((left + 1, start + mid, end));
-            work.push((left, start, start + mid));
+            work.push((left + 1, start + mid, end, depth + 1));
+            work.push((left, start, start + mid, depth + 1));
         }
         Bvh {
             nodes,
@@ -319,7 +409,7 @@ impl Bvh {
         let meets = |t: f64x4| t.simd_lt(inf).any();
         // Each entry keeps the distances at which its rays enter its box: by the time it is
         // popped the rays may all have hit something nearer, and then it is skipped.
-        let mut stack = [(0u32, inf); 64];
+        let mut stack = [(0u32, inf); STACK];
         let mut top = 0;
         let root = slab(&self.nodes[0], best);
         if meets(root) {
@@ -435,6 +525,14 @@ impl FormField {
         FormField { terms }
     }
 
+    /// The field at (`x`, `phi`): what [`FormField::ring`] gives at its azimuths, anywhere.
+    fn at(&self, x: f64, phi: f64) -> f64 {
+        self.terms
+            .iter()
+            .map(|&(a, kx, m, phase)| a * (kx * x + m * phi + phase).cos())
+            .sum()
+    }
+
     /// The field round the ring at `x`, at azimuths 2π·j/n for j < n, into `out`: each mode
     /// turned from one azimuth to the next by a rotation (a cosine a mode and ring, not a
     /// vertex; the ring's 216 steps drift by under 1e-13 of the amplitude).
@@ -497,10 +595,23 @@ impl Profile<'_> {
                 r -= a.groove_depth_mm * (1.0 - (s / h).powi(2)).sqrt();
             }
         }
+        // A flat's face rises into a fillet over the last fillet radius before each end.
+        let fillet = a.fillet_radius_mm;
         for f in &a.flats {
             let off = wrap(phi - f.azimuth_deg.to_radians());
             if x >= f.from_mm && x <= f.to_mm && off.cos() > 0.0 {
-                r = r.min((r0 - f.depth_mm) / off.cos());
+                let rise = fillet_rise((x - f.from_mm).min(f.to_mm - x), fillet);
+                let depth = (f.depth_mm - rise).max(0.0);
+                r = r.min((r0 - depth) / off.cos());
+            }
+        }
+        // The tongue: both faces along the pin cut to its half-width, into a fillet at its
+        // shoulder.
+        if a.tongue_width_mm > 0.0 && x <= a.tongue_length_mm {
+            let half = 0.5 * a.tongue_width_mm + fillet_rise(a.tongue_length_mm - x, fillet);
+            let s = phi.sin().abs();
+            if s > 1e-12 {
+                r = r.min(half / s);
             }
         }
         // The knuckles: past each pin the link is rounded about the pin axis, its palmar–
@@ -518,16 +629,31 @@ impl Profile<'_> {
     }
 }
 
+/// How far an inside corner's fillet of radius `f` lifts a face at `d` from the corner's
+/// wall: a quarter circle tangent to the face at `d = f` and reaching `f` up the wall at
+/// `d = 0`; nothing for `d ≥ f`.
+fn fillet_rise(d: f64, f: f64) -> f64 {
+    if f <= 0.0 || d >= f {
+        return 0.0;
+    }
+    let u = f - d.max(0.0);
+    f - (f * f - u * u).max(0.0).sqrt()
+}
+
 /// `phi` wrapped into (−π, π].
 fn wrap(phi: f64) -> f64 {
     let w = phi.rem_euclid(TAU);
     if w > PI { w - TAU } else { w }
 }
 
-/// The as-built link `p` of geometry `g` as a closed triangle mesh in the link frame, its
+/// The as-built link `p` of geometry `g` as closed triangle meshes in the link frame, its
 /// random form error drawn from `rng`. With every feature zero it is the nominal cylinder,
 /// tessellated. The distal phalanx has a knuckle at its pin only: its far end, the fingertip,
 /// ends square at the nominal length.
+///
+/// A fork and the bosses are shells of their own beside the body's (a prong overlaps the body
+/// by an edge, a boss sinks into its face): a closed surface each, so the link is their union
+/// and a ray's nearest hit on any of them is where it enters the link.
 pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> TriangleMesh {
     let a = &g.as_built;
     let edge = a.edge_mm();
@@ -547,9 +673,16 @@ pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> Tri
     // The knuckles end just short of their full reach, where the section is a line.
     let reach = k * (1.0 - 1e-3);
     let x0 = if k > 0.0 { -reach } else { 0.0 };
-    let x1 = if k > 0.0 && far_pin { l + reach } else { l };
+    let tip = if k > 0.0 && far_pin { l + reach } else { l };
+    let fork = far_pin && a.fork_slot_width_mm > 0.0;
+    // With a fork the body ends at the slot's bottom; the prongs go on to the tip.
+    let x1 = if fork { l - a.fork_slot_depth_mm } else { tip };
+    let mut mesh = TriangleMesh {
+        vertices: Vec::new(),
+        triangles: Vec::new(),
+    };
     let n_x = (((x1 - x0) / edge).ceil() as usize).max(1);
-    let mut vertices = Vec::with_capacity((n_x + 1) * n_phi + 2);
+    let mut rings = Vec::with_capacity((n_x + 1) * n_phi);
     let mut form = Vec::with_capacity(n_phi);
     for i in 0..=n_x {
         let x = x0 + (x1 - x0) * i as f64 / n_x as f64;
@@ -558,40 +691,198 @@ pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> Tri
         for (j, f) in form.iter().enumerate() {
             let phi = TAU * j as f64 / n_phi as f64;
             let r = profile.radius(x, phi, *f);
-            vertices.push([x, cy + r * phi.cos(), cz + r * phi.sin()]);
+            rings.push(DVec3::new(x, cy + r * phi.cos(), cz + r * phi.sin()));
         }
     }
-    let ring = |i: usize, j: usize| (i * n_phi + j % n_phi) as u32;
-    let mut triangles = Vec::with_capacity(2 * n_x * n_phi + 2 * n_phi);
-    // Azimuth runs from +y towards +z, so (x, azimuth) winds outwards as (i, j), (i+1, j),
-    // (i+1, j+1): the outward normal is ∂x × ∂φ.
-    for i in 0..n_x {
-        for j in 0..n_phi {
+    let (cy0, cz0) = profile.centre(x0);
+    let (cy1, cz1) = profile.centre(x1);
+    push_tube(
+        &mut mesh,
+        &rings,
+        n_phi,
+        [DVec3::new(x0, cy0, cz0), DVec3::new(x1, cy1, cz1)],
+    );
+    if fork {
+        for side in [1.0, -1.0] {
+            push_prong(&mut mesh, &profile, side, x1 - edge, tip, edge);
+        }
+    }
+    if a.pin_boss_radius_mm > 0.0 && a.pin_boss_height_mm > 0.0 {
+        let pins = [
+            (a.tongue_width_mm == 0.0).then_some(0.0),
+            far_pin.then_some(l),
+        ];
+        for x in pins.into_iter().flatten() {
+            for side in [1.0, -1.0] {
+                push_boss(&mut mesh, &profile, x, side, fork && x == l, edge);
+            }
+        }
+    }
+    mesh
+}
+
+/// Appends to `mesh` the closed tube through `rings` (contours of `m` vertices each, one
+/// after the other, each running anticlockwise about the direction from one to the next),
+/// closed by fans to `caps` at its two ends.
+fn push_tube(mesh: &mut TriangleMesh, rings: &[DVec3], m: usize, caps: [DVec3; 2]) {
+    let base = mesh.vertices.len();
+    let n = rings.len() / m - 1;
+    mesh.vertices.extend(rings.iter().map(|v| v.to_array()));
+    let ring = |i: usize, j: usize| (base + i * m + j % m) as u32;
+    // (i, j), (i, j+1), (i+1, j+1) winds with its normal along ∂j × ∂i: outwards for a
+    // contour anticlockwise about the tube's run.
+    for i in 0..n {
+        for j in 0..m {
             let (a0, a1, b0, b1) = (
                 ring(i, j),
                 ring(i, j + 1),
                 ring(i + 1, j),
                 ring(i + 1, j + 1),
             );
-            triangles.push([a0, a1, b1]);
-            triangles.push([a0, b1, b0]);
+            mesh.triangles.push([a0, a1, b1]);
+            mesh.triangles.push([a0, b1, b0]);
         }
     }
-    // End fans to the centre line.
-    let (cy0, cz0) = profile.centre(x0);
-    let (cy1, cz1) = profile.centre(x1);
-    let start = vertices.len() as u32;
-    vertices.push([x0, cy0, cz0]);
-    let end = vertices.len() as u32;
-    vertices.push([x1, cy1, cz1]);
-    for j in 0..n_phi {
-        triangles.push([start, ring(0, j + 1), ring(0, j)]);
-        triangles.push([end, ring(n_x, j), ring(n_x, j + 1)]);
+    let start = mesh.vertices.len() as u32;
+    mesh.vertices.push(caps[0].to_array());
+    let end = mesh.vertices.len() as u32;
+    mesh.vertices.push(caps[1].to_array());
+    for j in 0..m {
+        mesh.triangles.push([start, ring(0, j + 1), ring(0, j)]);
+        mesh.triangles.push([end, ring(n, j), ring(n, j + 1)]);
     }
-    TriangleMesh {
-        vertices,
-        triangles,
+}
+
+/// The azimuth in `lo`–`hi` where `g` changes sign (negative at `lo`), by bisection to a
+/// ten-millionth of a radian (a micrometre at these radii).
+fn crossing(g: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let (mut neg, mut pos) = (lo, hi);
+    for _ in 0..24 {
+        let mid = 0.5 * (neg + pos);
+        if g(mid) < 0.0 {
+            neg = mid;
+        } else {
+            pos = mid;
+        }
     }
+    0.5 * (neg + pos)
+}
+
+/// Appends the fork's prong on `side` (+1: +z, −1: −z) from `from` to `to` along x: the
+/// link's as-built section beyond the slot's face (|z| at least half the slot's width, rising
+/// into the fillet at the slot's bottom). Each section is the arc of the link's surface
+/// beyond the slot's face and the face itself, a convex figure, cast round its centroid.
+fn push_prong(
+    mesh: &mut TriangleMesh,
+    profile: &Profile,
+    side: f64,
+    from: f64,
+    to: f64,
+    edge: f64,
+) {
+    let a = profile.a;
+    let (l, r0) = (profile.g.length_mm, profile.g.radius_mm);
+    let bottom = l - a.fork_slot_depth_mm;
+    let half = 0.5 * a.fork_slot_width_mm;
+    let n_x = (((to - from) / edge).ceil() as usize).max(1);
+    let n_arc = ((PI * r0 / edge).ceil() as usize).max(4);
+    let n_face = ((2.0 * r0 / edge).ceil() as usize).max(2);
+    let m = n_arc + n_face;
+    let mid = side * 0.5 * PI;
+    let mut rings = Vec::with_capacity((n_x + 1) * m);
+    let mut caps = [DVec3::ZERO; 2];
+    // The form error round each ring at the body's azimuths, interpolated between them: the
+    // field varies over millimetres (its correlation length), the azimuths are a tessellation
+    // edge apart, so the interpolation is within a thousandth of the field; one mode's cosine
+    // at every point of the search was a third of making paper.toml's links.
+    let n_phi = (((TAU * r0 / edge) / 4.0).ceil() as usize).max(2) * 4;
+    let mut form = Vec::with_capacity(n_phi + 1);
+    for i in 0..=n_x {
+        let x = from + (to - from) * i as f64 / n_x as f64;
+        let (cy, cz) = profile.centre(x);
+        profile.field.ring(x, n_phi, &mut form);
+        form.push(form[0]);
+        let form_at = |phi: f64| {
+            let u = phi.rem_euclid(TAU) / TAU * n_phi as f64;
+            let j = (u as usize).min(n_phi - 1);
+            let w = u - j as f64;
+            form[j] * (1.0 - w) + form[j + 1] * w
+        };
+        let radius = |phi: f64| profile.radius(x, phi, form_at(phi));
+        let outer = side * cz + radius(mid);
+        // The slot's face, kept a fiftieth of the radius inside the prong's outer face.
+        let face = (half - fillet_rise(x - bottom, a.fillet_radius_mm))
+            .min(outer - 0.02 * r0)
+            .max(0.0);
+        let beyond = |phi: f64| side * (cz + radius(phi) * phi.sin()) - face;
+        let first = crossing(beyond, mid - 0.5 * PI, mid);
+        let last = crossing(|phi| beyond(2.0 * mid - phi), mid - 0.5 * PI, mid);
+        let last = 2.0 * mid - last;
+        let start = rings.len();
+        for j in 0..=n_arc {
+            let phi = first + (last - first) * j as f64 / n_arc as f64;
+            let r = radius(phi);
+            rings.push(DVec3::new(x, cy + r * phi.cos(), cz + r * phi.sin()));
+        }
+        rings[start].z = side * face;
+        rings[start + n_arc].z = side * face;
+        let (ya, yb) = (rings[start].y, rings[start + n_arc].y);
+        for q in 1..n_face {
+            let y = yb + (ya - yb) * q as f64 / n_face as f64;
+            rings.push(DVec3::new(x, y, side * face));
+        }
+        let centroid = rings[start..].iter().copied().sum::<DVec3>() / m as f64;
+        if i == 0 {
+            caps[0] = centroid;
+        }
+        caps[1] = centroid;
+    }
+    push_tube(mesh, &rings, m, caps);
+}
+
+/// Appends the boss round the pin at `x` on `side` (+1: +z, −1: −z): a cylinder about the pin
+/// axis from inside the link's face there to `pin_boss_height_mm` beyond it. Its inner end is
+/// sunk to where the face's curvature leaves the boss's rim, or, on a prong, just short of the
+/// slot.
+fn push_boss(
+    mesh: &mut TriangleMesh,
+    profile: &Profile,
+    x: f64,
+    side: f64,
+    prong: bool,
+    edge: f64,
+) {
+    let a = profile.a;
+    let (b, h) = (a.pin_boss_radius_mm, a.pin_boss_height_mm);
+    let r0 = profile.g.radius_mm;
+    let (cy, cz) = profile.centre(x);
+    let mid = side * 0.5 * PI;
+    let face = side * cz + profile.radius(x, mid, profile.field.at(x, mid));
+    let floor = if prong {
+        0.5 * a.fork_slot_width_mm + 0.02 * r0
+    } else {
+        0.5 * face
+    };
+    let inner = ((face * face - b * b).max(0.0).sqrt() - 0.02 * r0).max(floor);
+    let (z0, z1) = if side > 0.0 {
+        (inner, face + h)
+    } else {
+        (-(face + h), -inner)
+    };
+    let n = (((TAU * b / edge) / 4.0).ceil() as usize).max(2) * 4;
+    let mut rings = Vec::with_capacity(2 * n);
+    for z in [z0, z1] {
+        for j in 0..n {
+            let alpha = TAU * j as f64 / n as f64;
+            rings.push(DVec3::new(x + b * alpha.cos(), cy + b * alpha.sin(), z));
+        }
+    }
+    push_tube(
+        mesh,
+        &rings,
+        n,
+        [DVec3::new(x, cy, z0), DVec3::new(x, cy, z1)],
+    );
 }
 
 /// The rotation and translation from the link frame to the base frame (mm) of a link whose
@@ -720,6 +1011,21 @@ mod tests {
                 tessellation_mm: 0.5,
                 ..Default::default()
             },
+            AsBuilt {
+                ovality_mm: 0.1,
+                bow_mm: 0.1,
+                bow_azimuth_deg: 90.0,
+                form_error_rms_mm: 0.03,
+                form_error_correlation_mm: 5.0,
+                flats: vec![crate::scenario::Flat {
+                    azimuth_deg: 90.0,
+                    depth_mm: 1.0,
+                    from_mm: 25.0,
+                    to_mm: 38.0,
+                }],
+                tessellation_mm: 0.5,
+                ..clevis()
+            },
         ];
         let cylinder = PI * 64.0 * 30.0;
         for (k, a) in features.into_iter().enumerate() {
@@ -830,5 +1136,142 @@ mod tests {
             assert!(n.dot(-d) > (PI / n_phi).cos() - 1e-9);
         }
         assert_eq!(hits, 5000);
+    }
+
+    /// A clevis of a 30 mm link of 8 mm radius: a 7 mm tongue running 9 mm past the proximal
+    /// pin, a 7.4 mm slot 9 mm deep at the far pin, 3 mm bosses standing 0.5 mm proud, 0.5 mm
+    /// fillets, knuckles of 8 mm, a 0.2 mm tessellation.
+    fn clevis() -> AsBuilt {
+        AsBuilt {
+            knuckle_radius_mm: 8.0,
+            tongue_width_mm: 7.0,
+            tongue_length_mm: 9.0,
+            fork_slot_width_mm: 7.4,
+            fork_slot_depth_mm: 9.0,
+            pin_boss_radius_mm: 3.0,
+            pin_boss_height_mm: 0.5,
+            fillet_radius_mm: 0.5,
+            tessellation_mm: 0.2,
+            ..Default::default()
+        }
+    }
+
+    /// Where a ray from `o` along `d` first meets `body`, or None.
+    fn first_hit(body: &LinkBody, o: [f64; 3], d: [f64; 3]) -> Option<DVec3> {
+        let (o, d) = (DVec3::from_array(o), DVec3::from_array(d).normalize());
+        body.cast(o, d, 200.0).map(|(t, _)| o + d * t)
+    }
+
+    #[test]
+    fn a_fork_is_two_prongs_round_an_open_slot_with_filleted_corners() {
+        let g = geometry(clevis());
+        let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
+        crate::exchange::check_mesh(&m).unwrap();
+        let body = LinkBody::new(&m);
+        let (l, r) = (30.0, 8.0);
+        let bottom = l - 9.0;
+        let half = 3.7;
+        // Palmar rays through the slot, between its bottom and the pin, meet nothing.
+        for x in [bottom + 0.6, 25.0, l - 0.5, l + 3.0] {
+            for z in [-3.0, 0.0, 3.0] {
+                assert_eq!(
+                    first_hit(&body, [x, 30.0, z], [0.0, -1.0, 0.0]),
+                    None,
+                    "x {x}, z {z}"
+                );
+            }
+        }
+        // Beside it, the prongs: the link's surface (the cylinder, within its chord error).
+        let chord = r * (1.0 - (PI / 252.0).cos()) + 1e-6;
+        for z in [-6.0, -4.5, 4.5, 6.0f64] {
+            let p = first_hit(&body, [25.0, 30.0, z], [0.0, -1.0, 0.0]).expect("a prong");
+            let y = (r * r - z * z).sqrt();
+            assert!(
+                (p.y - y).abs() <= chord / (1.0 - (z / r).powi(2)).sqrt(),
+                "z {z}: {p}"
+            );
+        }
+        // Along the link down the slot: its bottom, flat in the middle.
+        let p = first_hit(&body, [l + 20.0, 0.0, 0.0], [-1.0, 0.0, 0.0]).unwrap();
+        assert!((p.x - bottom).abs() < 1e-9, "{p}");
+        // Near a prong the bottom rises into the fillet: at z = 3.45 the quarter circle of
+        // 0.5 mm tangent to the slot's face at 3.7 and to the bottom stands at
+        // x = bottom + 0.5 − sqrt(0.5² − 0.25²), sampled every ring (0.2 mm) along x.
+        for side in [1.0, -1.0] {
+            let p = first_hit(&body, [l + 20.0, 0.0, side * 3.45], [-1.0, 0.0, 0.0]).unwrap();
+            let x = bottom + 0.5 - (0.25f64 - 0.0625).sqrt();
+            assert!((p.x - x).abs() < 0.1, "side {side}: {p} against x = {x}");
+        }
+        // Without the fillet the ray reaches the bottom.
+        let sharp = geometry(AsBuilt {
+            fillet_radius_mm: 0.0,
+            ..clevis()
+        });
+        let m = as_built_mesh(Phalanx::Medial, &sharp, &mut rng::stream(1, "test/link", 0));
+        let p = first_hit(&LinkBody::new(&m), [l + 20.0, 0.0, 3.45], [-1.0, 0.0, 0.0]).unwrap();
+        assert!((p.x - bottom).abs() < 1e-9, "{p}");
+        // The slot's faces stand at half its width.
+        let p = first_hit(&body, [25.0, 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap();
+        assert!((p.z - half).abs() < 1e-9, "{p}");
+    }
+
+    #[test]
+    fn a_tongue_is_narrowed_to_its_width_into_a_filleted_shoulder() {
+        let g = geometry(clevis());
+        let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
+        let body = LinkBody::new(&m);
+        for (x, side) in [(-4.0, 1.0), (0.0, -1.0), (4.0, 1.0), (8.0, -1.0)] {
+            let p = first_hit(&body, [x, 0.0, side * 30.0], [0.0, 0.0, -side]).unwrap();
+            assert!((p.z - side * 3.5).abs() < 1e-9, "x {x}: {p}");
+        }
+        // Past its shoulder, the full section; at the shoulder, the fillet (sampled every 0.2 mm).
+        let p = first_hit(&body, [10.0, 0.0, 30.0], [0.0, 0.0, -1.0]).unwrap();
+        assert!((p.z - 8.0).abs() < 1e-6, "{p}");
+        let p = first_hit(&body, [8.75, 0.0, 30.0], [0.0, 0.0, -1.0]).unwrap();
+        let z = 3.5 + 0.5 - (0.25f64 - 0.0625).sqrt();
+        assert!((p.z - z).abs() < 0.05, "{p} against z = {z}");
+    }
+
+    #[test]
+    fn bosses_stand_proud_round_every_pin_but_a_tongues() {
+        let g = geometry(clevis());
+        let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
+        let medial = LinkBody::new(&m);
+        let g = geometry(AsBuilt {
+            tongue_width_mm: 0.0,
+            tongue_length_mm: 0.0,
+            ..clevis()
+        });
+        let m = as_built_mesh(Phalanx::Proximal, &g, &mut rng::stream(1, "test/link", 0));
+        crate::exchange::check_mesh(&m).unwrap();
+        let proximal = LinkBody::new(&m);
+        let top = |body: &LinkBody, x: f64, y: f64, side: f64| {
+            first_hit(body, [x, y, side * 30.0], [0.0, 0.0, -side])
+                .unwrap()
+                .z
+                * side
+        };
+        for side in [1.0, -1.0] {
+            // The boss's face, 0.5 mm beyond the link's 8 mm, over its 3 mm radius.
+            for (x, y) in [(0.0, 0.0), (2.0, 1.5), (-1.0, -2.5)] {
+                assert!(
+                    (top(&proximal, x, y, side) - 8.5).abs() < 1e-9,
+                    "({x}, {y})"
+                );
+                assert!(
+                    (top(&proximal, 30.0 + x, y, side) - 8.5).abs() < 1e-9,
+                    "({x}, {y})"
+                );
+                assert!(
+                    (top(&medial, 30.0 + x, y, side) - 8.5).abs() < 1e-9,
+                    "({x}, {y})"
+                );
+            }
+            // Beyond its rim, the link.
+            let z = top(&proximal, 0.0, 3.5, side);
+            assert!((z - (64.0f64 - 12.25).sqrt()).abs() < 0.01, "{z}");
+            // None on the tongue.
+            assert!((top(&medial, 0.0, 0.0, side) - 3.5).abs() < 1e-9);
+        }
     }
 }

@@ -1296,8 +1296,8 @@ pub(crate) fn validate(s: &Scenario) -> Vec<(String, String)> {
     faults
 }
 
-/// The as-built features: finite, and small enough against the nominal link that the surface
-/// stays one closed, star-shaped body about its centre line (every bound is an assumption of
+/// The as-built features: finite, and small enough against the nominal link that the body
+/// stays star-shaped about its centre line and a prong about its own (every bound is an assumption of
 /// digitus, not a figure of a standard: a feature half the radius deep is no longer a
 /// deviation).
 fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
@@ -1384,6 +1384,102 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
             0.05 * r,
             "0 to a twentieth of the radius",
         );
+        within(
+            "tongue_width_mm",
+            a.tongue_width_mm,
+            0.0,
+            1.6 * r,
+            "0 to 1.6 radii",
+        );
+        within(
+            "tongue_length_mm",
+            a.tongue_length_mm,
+            0.0,
+            0.5 * l,
+            "0 to half the length",
+        );
+        within(
+            "fork_slot_width_mm",
+            a.fork_slot_width_mm,
+            0.0,
+            1.6 * r,
+            "0 to 1.6 radii",
+        );
+        within(
+            "fork_slot_depth_mm",
+            a.fork_slot_depth_mm,
+            0.0,
+            0.5 * l,
+            "0 to half the length",
+        );
+        within(
+            "pin_boss_radius_mm",
+            a.pin_boss_radius_mm,
+            0.0,
+            0.75 * r,
+            "0 to three quarters of the radius",
+        );
+        within(
+            "pin_boss_height_mm",
+            a.pin_boss_height_mm,
+            0.0,
+            0.25 * r,
+            "0 to a quarter of the radius",
+        );
+        within(
+            "fillet_radius_mm",
+            a.fillet_radius_mm,
+            0.0,
+            0.25 * r,
+            "0 to a quarter of the radius",
+        );
+        // Features that take two keys: both or neither.
+        for (width, depth, wk, dk, what) in [
+            (
+                a.tongue_width_mm,
+                a.tongue_length_mm,
+                "tongue_width_mm",
+                "tongue_length_mm",
+                "a tongue's width and length",
+            ),
+            (
+                a.fork_slot_width_mm,
+                a.fork_slot_depth_mm,
+                "fork_slot_width_mm",
+                "fork_slot_depth_mm",
+                "a fork slot's width and depth",
+            ),
+            (
+                a.pin_boss_radius_mm,
+                a.pin_boss_height_mm,
+                "pin_boss_radius_mm",
+                "pin_boss_height_mm",
+                "a boss's radius and height",
+            ),
+        ] {
+            // Named at the one missing: where a layer zeroes it, or where it was left out.
+            if (width > 0.0) != (depth > 0.0) {
+                let (missing, set, v) = if width > 0.0 {
+                    (dk, wk, width)
+                } else {
+                    (wk, dk, depth)
+                };
+                faults.push((
+                    key(missing),
+                    format!("expected both of {what} or neither: {set} is {v}, found {missing} 0"),
+                ));
+            }
+        }
+        if a.fork_slot_width_mm > 0.0 && a.fillet_radius_mm >= 0.5 * a.fork_slot_width_mm {
+            faults.push((
+                key("fillet_radius_mm"),
+                format!(
+                    "expected a fillet under half the fork's slot ({:.4} mm), found {}",
+                    0.5 * a.fork_slot_width_mm,
+                    a.fillet_radius_mm
+                ),
+            ));
+        }
         for (k, v) in [
             ("ovality_azimuth_deg", a.ovality_azimuth_deg),
             ("bow_azimuth_deg", a.bow_azimuth_deg),
@@ -1491,7 +1587,16 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
         if !a.is_nominal() && edge > 0.0 && l.is_finite() && r.is_finite() {
             let around = (std::f64::consts::TAU * r / edge / 4.0).ceil() * 4.0;
             let along = ((l + 2.0 * a.knuckle_radius_mm.max(0.0)) / edge).ceil();
-            let triangles = 2.0 * around * (along + 1.0);
+            // A fork adds two prongs, each an arc and a face (about π + 2 radii round) over
+            // the slot and the knuckle.
+            let prongs = if a.fork_slot_width_mm > 0.0 {
+                let round = ((std::f64::consts::PI + 2.0) * r / edge).ceil();
+                let run = ((a.fork_slot_depth_mm + a.knuckle_radius_mm.max(0.0)) / edge).ceil();
+                4.0 * round * (run + 2.0)
+            } else {
+                0.0
+            };
+            let triangles = 2.0 * around * (along + 1.0) + prongs;
             if !(triangles <= MAX_MESH_TRIANGLES as f64) {
                 faults.push((
                     key("tessellation_mm"),
@@ -1505,6 +1610,39 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
             faults.push((
                 format!("phalanges.{p}.mesh|phalanges.{p}.as_built"),
                 "expected either a mesh or as-built features, not both: a mesh is the link as built".into(),
+            ));
+        }
+    }
+    clevis_pairs(s, faults);
+}
+
+/// A fork needs a far pin (the fingertip has none), and a tongue in a fork must be narrower
+/// than its slot. A fork without a tongue in it, or a tongue without a fork round it, is
+/// allowed: one link's clevis can be studied alone (its neighbour's end then overlaps it, as
+/// plain knuckles do). Where either link is a user's mesh, the pair is not checked.
+fn clevis_pairs(s: &Scenario, faults: &mut Vec<(String, String)>) {
+    let key = |p: Phalanx, k: &str| format!("phalanges.{p}.as_built.{k}");
+    let ab = |p: Phalanx| &s.phalanges[p].as_built;
+    if ab(Phalanx::Distal).fork_slot_width_mm > 0.0 {
+        faults.push((
+            key(Phalanx::Distal, "fork_slot_width_mm"),
+            "expected no fork on the distal phalanx: the fingertip has no pin".into(),
+        ));
+    }
+    for (p, next) in [
+        (Phalanx::Proximal, Phalanx::Medial),
+        (Phalanx::Medial, Phalanx::Distal),
+    ] {
+        if s.phalanges[p].mesh.is_some() || s.phalanges[next].mesh.is_some() {
+            continue;
+        }
+        let (slot, tongue) = (ab(p).fork_slot_width_mm, ab(next).tongue_width_mm);
+        if slot > 0.0 && tongue >= slot {
+            faults.push((
+                key(next, "tongue_width_mm"),
+                format!(
+                    "expected a tongue narrower than the slot of the {p} phalanx's fork ({slot} mm), found {tongue}"
+                ),
             ));
         }
     }

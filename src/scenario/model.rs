@@ -198,6 +198,34 @@ pub struct AsBuilt {
     /// Radius of the knuckles: each end rounded about its pin axis (z), the link reaching
     /// that far past its pin (0: square ends at the pins, the nominal cylinder's).
     pub knuckle_radius_mm: f64,
+    /// Width (along the pin, z) of a tongue at the proximal end: the link narrowed to this,
+    /// centred, from its knuckle to `tongue_length_mm` past its pin, to sit in the fork of the
+    /// link before it (0: no tongue).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub tongue_width_mm: f64,
+    /// How far past the proximal pin the tongue runs before the link's full section.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub tongue_length_mm: f64,
+    /// Width (along the pin, z) of the slot that makes the far end a fork: the link is cut
+    /// away, centred, from `fork_slot_depth_mm` before its far pin to its end, leaving two
+    /// prongs round the next link's tongue (0: no fork; never at the fingertip).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fork_slot_width_mm: f64,
+    /// How far before the far pin the slot's bottom lies.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fork_slot_depth_mm: f64,
+    /// Radius of a boss round each pin hole: a short cylinder about the pin standing out from
+    /// the link's outer face on both sides, at every pin where the link is not a tongue
+    /// (0: none).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pin_boss_radius_mm: f64,
+    /// How far each boss stands out from the face.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pin_boss_height_mm: f64,
+    /// Radius of the fillets in the inside corners: where a flat or the tongue meets its
+    /// shoulder, and at the corners of the fork's slot bottom (0: sharp).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fillet_radius_mm: f64,
     /// Amplitude of the periodic layer waviness (half the peak-to-valley).
     pub waviness_mm: f64,
     /// Layer pitch.

@@ -109,6 +109,24 @@ fn impossible_values_and_unbounded_work_are_refused_by_key() {
             "[phalanges.proximal.pin]\nclearance_mm = -0.01",
             "phalanges.proximal.pin.clearance_mm",
         ),
+        // The fingertip has no pin for a fork; a tongue as wide as its slot is jammed in it.
+        (
+            "[phalanges.distal.as_built]\nfork_slot_width_mm = 7.0\nfork_slot_depth_mm = 8.0",
+            "phalanges.distal.as_built.fork_slot_width_mm",
+        ),
+        (
+            "[phalanges.proximal.as_built]\nfork_slot_width_mm = 7.4\nfork_slot_depth_mm = 9.0\n\n[phalanges.medial.as_built]\ntongue_width_mm = 7.4\ntongue_length_mm = 9.0",
+            "phalanges.medial.as_built.tongue_width_mm",
+        ),
+        // A feature of two keys with one of them zero.
+        (
+            "[phalanges.proximal.as_built]\npin_boss_radius_mm = 3.0\npin_boss_height_mm = 0.0",
+            "phalanges.proximal.as_built.pin_boss_height_mm",
+        ),
+        (
+            "[phalanges.medial.as_built]\nfillet_radius_mm = 1e300",
+            "phalanges.medial.as_built.fillet_radius_mm",
+        ),
     ];
     for (i, &(extra, key)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");

@@ -79,3 +79,20 @@ fn overrides_change_one_number_and_are_validated() {
         with_overrides(&paper, &[("instruments.laser.range_noise_mm".into(), -1.0)]).unwrap_err();
     assert!(e.contains("range_noise_mm"), "{e}");
 }
+
+/// ideal.toml extends paper.toml and switches every as-built feature and pin error off key by
+/// key: a feature paper.toml gains must be switched off there too, or the ideal finger is no
+/// longer the nominal one (regression: the clevis keys were once inherited).
+#[test]
+fn the_ideal_finger_has_nominal_links_on_exact_pins() {
+    for file in ["scenarios/ideal.toml", "scenarios/ci/ideal.toml"] {
+        let s = digitus::scenario::load_file(&crate::common::root().join(file)).unwrap();
+        for p in digitus::Phalanx::ALL {
+            let g = &s.phalanges[p];
+            assert!(g.as_built.is_nominal(), "{file}: {p} {:?}", g.as_built);
+            assert!(g.mesh.is_none(), "{file}: {p}");
+            assert_eq!(g.pin.offset_mm, [0.0; 2], "{file}: {p}");
+            assert_eq!(g.pin.clearance_mm, 0.0, "{file}: {p}");
+        }
+    }
+}
