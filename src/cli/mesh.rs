@@ -23,7 +23,7 @@ pub(crate) fn run(path: &Path, seed: Option<u64>, out: &Path) -> Result<(), Fail
         let file = out.join(format!("{p}.stl"));
         write_atomic(&file, &bytes).map_err(Failure::Other)?;
         outln!(
-            "wrote {} ({} triangles, {:.1} mm³)",
+            "wrote {} ({} triangles; its closed shells enclose {:.1} mm³, overlaps counted in each)",
             file.display(),
             m.triangles.len(),
             m.volume()

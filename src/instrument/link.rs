@@ -12,8 +12,8 @@
 //! their own, overlapping the body: the link is the union, and a ray's nearest hit on any shell
 //! is where it enters it. The pins' offsets and clearance place the body in its link frame
 //! (`Links::body_origin`, `physics::mechanism`), not here. What it does not model: fillets at
-//! the bosses' feet, the pin holes (hidden under the bosses and the tongue), and a chamfer or
-//! round on any outside edge.
+//! the bosses' feet, the pin holes (a link shows none: as if capped by its boss or hidden in the
+//! fork), and a chamfer or round on any outside edge.
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -202,8 +202,14 @@ const BINS: usize = 16;
 /// (at most 5 M triangles: 32 + 20 levels).
 const SAH_DEPTH: usize = 32;
 
-/// Entries of a walk's stack: one more than the hierarchy's depth.
+/// Entries of a walk's stack: a walk pops one node and pushes at most two, so it holds at most
+/// one more than the hierarchy's depth.
 const STACK: usize = 64;
+
+// The depth: SAH_DEPTH levels of the heuristic, then halving down to LEAF triangles from at most
+// MAX_MESH_TRIANGLES (the bosses' few hundred are far inside the margin).
+const _: () =
+    assert!(SAH_DEPTH + (crate::scenario::MAX_MESH_TRIANGLES / LEAF).ilog2() as usize + 2 <= STACK);
 
 /// A triangle while the hierarchy is built: centroid, corner and edges, bounds.
 type Building = (DVec3, Tri, DVec3, DVec3);
@@ -219,8 +225,8 @@ fn half_area(lo: DVec3, hi: DVec3) -> f64 {
 /// heuristic's ([`BINS`] bins of the centroids a axis, the plane between two bins that least
 /// makes area × triangles summed over both sides), or the median along the longest axis where
 /// every centroid falls in one bin or below [`SAH_DEPTH`] (so that no mesh, however uneven, makes
-/// the hierarchy deeper than a walk's stack). On paper.toml's links the heuristic's boxes hug the curved
-/// surface patches closer than the median's slabs (docs/performance.md).
+/// the hierarchy deeper than a walk's stack). On paper.toml's links it casts faster than the
+/// median split in most pairings and costs more to build (docs/performance.md).
 fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize, usize) {
     let n = part.len();
     let ext = chi - clo;
@@ -561,6 +567,20 @@ struct Profile<'a> {
 }
 
 impl Profile<'_> {
+    /// Where the link starts and ends along x: its knuckles' reach past the pins (just short of
+    /// it, where the section is a line), or the square ends at the pins and the fingertip.
+    fn extent(&self) -> (f64, f64) {
+        let (l, k) = (self.g.length_mm, self.a.knuckle_radius_mm);
+        let reach = k * (1.0 - 1e-3);
+        let start = if k > 0.0 { -reach } else { 0.0 };
+        let end = if k > 0.0 && self.far_pin {
+            l + reach
+        } else {
+            l
+        };
+        (start, end)
+    }
+
     /// The centre line's offset in (y, z) at `x`: the bow, zero at both pins.
     fn centre(&self, x: f64) -> (f64, f64) {
         let l = self.g.length_mm;
@@ -596,11 +616,22 @@ impl Profile<'_> {
             }
         }
         // A flat's face rises into a fillet over the last fillet radius before each end.
+        // Only an end inside the link has a shoulder: one at or past the knuckle's reach runs
+        // off the link.
         let fillet = a.fillet_radius_mm;
+        let (start, end) = self.extent();
         for f in &a.flats {
             let off = wrap(phi - f.azimuth_deg.to_radians());
             if x >= f.from_mm && x <= f.to_mm && off.cos() > 0.0 {
-                let rise = fillet_rise((x - f.from_mm).min(f.to_mm - x), fillet);
+                let wall = |at: f64, d: f64| {
+                    if at > start && at < end {
+                        d
+                    } else {
+                        f64::INFINITY
+                    }
+                };
+                let d = wall(f.from_mm, x - f.from_mm).min(wall(f.to_mm, f.to_mm - x));
+                let rise = fillet_rise(d, fillet);
                 let depth = (f.depth_mm - rise).max(0.0);
                 r = r.min((r0 - depth) / off.cos());
             }
@@ -669,11 +700,7 @@ pub fn as_built_mesh(p: Phalanx, g: &PhalanxGeometry, rng: &mut impl Rng) -> Tri
     // Whole quarters round, so the palmar line (the groove's centre) and the pin-axis lines
     // (the knuckles' edges) are sampled.
     let n_phi = (((TAU * r0 / edge) / 4.0).ceil() as usize).max(2) * 4;
-    let k = a.knuckle_radius_mm;
-    // The knuckles end just short of their full reach, where the section is a line.
-    let reach = k * (1.0 - 1e-3);
-    let x0 = if k > 0.0 { -reach } else { 0.0 };
-    let tip = if k > 0.0 && far_pin { l + reach } else { l };
+    let (x0, tip) = profile.extent();
     let fork = far_pin && a.fork_slot_width_mm > 0.0;
     // With a fork the body ends at the slot's bottom; the prongs go on to the tip.
     let x1 = if fork { l - a.fork_slot_depth_mm } else { tip };
@@ -771,7 +798,8 @@ fn crossing(g: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 /// Appends the fork's prong on `side` (+1: +z, −1: −z) from `from` to `to` along x: the
 /// link's as-built section beyond the slot's face (|z| at least half the slot's width, rising
 /// into the fillet at the slot's bottom). Each section is the arc of the link's surface
-/// beyond the slot's face and the face itself, a convex figure, cast round its centroid.
+/// beyond the slot's face and the face itself, closed by fans to its centroid (the section is
+/// convex for a round link; validation keeps the slot's face inside the prong's outer one).
 fn push_prong(
     mesh: &mut TriangleMesh,
     profile: &Profile,
@@ -793,8 +821,8 @@ fn push_prong(
     let mut caps = [DVec3::ZERO; 2];
     // The form error round each ring at the body's azimuths, interpolated between them: the
     // field varies over millimetres (its correlation length), the azimuths are a tessellation
-    // edge apart, so the interpolation is within a thousandth of the field; one mode's cosine
-    // at every point of the search was a third of making paper.toml's links.
+    // edge apart, so the interpolation is within a thousandth of the field, and the search for
+    // the slot's face costs no cosine a step.
     let n_phi = (((TAU * r0 / edge) / 4.0).ceil() as usize).max(2) * 4;
     let mut form = Vec::with_capacity(n_phi + 1);
     for i in 0..=n_x {
@@ -859,7 +887,7 @@ fn push_boss(
     let mid = side * 0.5 * PI;
     let face = side * cz + profile.radius(x, mid, profile.field.at(x, mid));
     let floor = if prong {
-        0.5 * a.fork_slot_width_mm + 0.02 * r0
+        (0.5 * a.fork_slot_width_mm + 0.02 * r0).min(face - 0.02 * r0)
     } else {
         0.5 * face
     };
@@ -1032,6 +1060,10 @@ mod tests {
             let g = geometry(a);
             let m = as_built_mesh(Phalanx::Medial, &g, &mut rng::stream(1, "test/link", 0));
             crate::exchange::check_mesh(&m).unwrap();
+            // Each closed shell (body, prongs, bosses) encloses a positive volume: wound outwards.
+            let shells = shell_volumes(&m);
+            assert_eq!(shells.len(), [1, 1, 5][k], "shells {shells:?}");
+            assert!(shells.iter().all(|v| *v > 0.0), "shells {shells:?}");
             let v = m.volume();
             if k == 0 {
                 // The nominal tessellation is a prism on a regular polygon of n sides.
@@ -1138,6 +1170,35 @@ mod tests {
         assert_eq!(hits, 5000);
     }
 
+    /// The signed volume of each closed shell of `m` (its triangles that share vertices).
+    fn shell_volumes(m: &TriangleMesh) -> Vec<f64> {
+        let mut parent: Vec<usize> = (0..m.vertices.len()).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for t in &m.triangles {
+            for e in [t[1], t[2]] {
+                let (a, b) = (
+                    root(&mut parent, t[0] as usize),
+                    root(&mut parent, e as usize),
+                );
+                parent[a] = b;
+            }
+        }
+        let mut volumes = std::collections::BTreeMap::new();
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| DVec3::from_array(m.vertices[i as usize]));
+            *volumes
+                .entry(root(&mut parent, t[0] as usize))
+                .or_insert(0.0) += a.dot(b.cross(c)) / 6.0;
+        }
+        volumes.into_values().collect()
+    }
+
     /// A clevis of a 30 mm link of 8 mm radius: a 7 mm tongue running 9 mm past the proximal
     /// pin, a 7.4 mm slot 9 mm deep at the far pin, 3 mm bosses standing 0.5 mm proud, 0.5 mm
     /// fillets, knuckles of 8 mm, a 0.2 mm tessellation.
@@ -1200,7 +1261,11 @@ mod tests {
         for side in [1.0, -1.0] {
             let p = first_hit(&body, [l + 20.0, 0.0, side * 3.45], [-1.0, 0.0, 0.0]).unwrap();
             let x = bottom + 0.5 - (0.25f64 - 0.0625).sqrt();
-            assert!((p.x - x).abs() < 0.1, "side {side}: {p} against x = {x}");
+            // The chords between rings lie outside the quarter circle, by under 0.06 mm here.
+            assert!(
+                p.x > bottom + 0.03 && (p.x - x).abs() < 0.07,
+                "side {side}: {p} against x = {x}"
+            );
         }
         // Without the fillet the ray reaches the bottom.
         let sharp = geometry(AsBuilt {

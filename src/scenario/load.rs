@@ -1464,11 +1464,67 @@ fn as_built_ranges(s: &Scenario, faults: &mut Vec<(String, String)>) {
                 } else {
                     (wk, dk, depth)
                 };
+                let found = if width > 0.0 { depth } else { width };
                 faults.push((
                     key(missing),
-                    format!("expected both of {what} or neither: {set} is {v}, found {missing} 0"),
+                    format!(
+                        "expected both of {what} or neither: {set} is {v}, found {missing} {found}"
+                    ),
                 ));
             }
+        }
+        // The fork's prongs: the slot's face (with its fillet) inside the prong's outer face
+        // wherever the link's size, its flats facing along the pin and its bow can put it, by
+        // a tenth of the radius.
+        if a.fork_slot_width_mm > 0.0 {
+            let from = l - a.fork_slot_depth_mm;
+            let cheek = a
+                .flats
+                .iter()
+                .filter(|f| f.azimuth_deg.to_radians().sin().abs() > 0.5 && f.to_mm > from)
+                .map(|f| f.depth_mm)
+                .fold(0.0, f64::max);
+            let outer = r
+                - a.radius_error_mm.abs()
+                - a.taper_mm.abs()
+                - 0.5 * a.ovality_mm
+                - a.bow_mm.abs()
+                - cheek;
+            let needed = 0.5 * a.fork_slot_width_mm + a.fillet_radius_mm + 0.1 * r;
+            if !(needed <= outer) {
+                faults.push((
+                    key("fork_slot_width_mm"),
+                    format!(
+                        "expected a slot whose half-width, with the fillet and a tenth of the radius, stays inside the prongs' outer faces ({outer:.4} mm from the axis at the least, with the flats along the pin, the size errors and the bow), found half of {} + {} + {:.4} mm",
+                        a.fork_slot_width_mm,
+                        a.fillet_radius_mm,
+                        0.1 * r
+                    ),
+                ));
+            }
+            // The full section between a tongue and the slot's bottom, so the prongs hold on.
+            let full = l - a.tongue_length_mm - a.fork_slot_depth_mm - 2.0 * a.fillet_radius_mm;
+            if a.tongue_width_mm > 0.0 && !(full >= a.edge_mm().max(0.1 * l)) {
+                faults.push((
+                    key("fork_slot_depth_mm"),
+                    format!(
+                        "expected the full section to run at least {:.4} mm between the tongue ({} mm) and the slot's bottom ({} mm before the far pin), fillets included, found {full:.4}",
+                        a.edge_mm().max(0.1 * l),
+                        a.tongue_length_mm,
+                        a.fork_slot_depth_mm
+                    ),
+                ));
+            }
+        }
+        // A boss sits on its pin inside the knuckle round it.
+        if a.pin_boss_radius_mm > 0.0 && !(a.pin_boss_radius_mm < a.knuckle_radius_mm) {
+            faults.push((
+                key("pin_boss_radius_mm"),
+                format!(
+                    "expected a boss smaller than the knuckle round its pin (knuckle_radius_mm {}), found {}",
+                    a.knuckle_radius_mm, a.pin_boss_radius_mm
+                ),
+            ));
         }
         if a.fork_slot_width_mm > 0.0 && a.fillet_radius_mm >= 0.5 * a.fork_slot_width_mm {
             faults.push((
@@ -1644,6 +1700,28 @@ fn clevis_pairs(s: &Scenario, faults: &mut Vec<(String, String)>) {
                     "expected a tongue narrower than the slot of the {p} phalanx's fork ({slot} mm), found {tongue}"
                 ),
             ));
+        }
+        // Each knuckle clears what it turns against: the tongue's the slot's bottom, the
+        // prongs' the tongue's shoulder.
+        if slot > 0.0 && tongue > 0.0 {
+            let (depth, k_next) = (ab(p).fork_slot_depth_mm, ab(next).knuckle_radius_mm);
+            if !(k_next < depth) {
+                faults.push((
+                    key(p, "fork_slot_depth_mm"),
+                    format!(
+                        "expected the slot's bottom beyond the knuckle of the {next} phalanx's tongue ({k_next} mm), found {depth}"
+                    ),
+                ));
+            }
+            let (k, length) = (ab(p).knuckle_radius_mm, ab(next).tongue_length_mm);
+            if !(k < length) {
+                faults.push((
+                    key(next, "tongue_length_mm"),
+                    format!(
+                        "expected the tongue's shoulder beyond the knuckles of the {p} phalanx's prongs ({k} mm), found {length}"
+                    ),
+                ));
+            }
         }
     }
 }

@@ -15,8 +15,8 @@ mod systematics;
 pub use error::ScenarioError;
 pub(crate) use load::validate;
 pub use load::{
-    MAX_LASER_RAYS, MAX_POSES, MAX_STEPS_PER_POSE, MAX_TRIALS, MAX_WHITE_LIGHT_PIXELS, load_file,
-    load_str, with_overrides,
+    MAX_LASER_RAYS, MAX_MESH_TRIANGLES, MAX_POSES, MAX_STEPS_PER_POSE, MAX_TRIALS,
+    MAX_WHITE_LIGHT_PIXELS, load_file, load_str, with_overrides,
 };
 pub use model::{
     Actuator, Antagonist, AsBuilt, Base, FitMethod, Flat, Inclinometer, Instruments, Joint, Joints,

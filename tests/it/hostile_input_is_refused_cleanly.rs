@@ -127,6 +127,16 @@ fn impossible_values_and_unbounded_work_are_refused_by_key() {
             "[phalanges.medial.as_built]\nfillet_radius_mm = 1e300",
             "phalanges.medial.as_built.fillet_radius_mm",
         ),
+        // A boss past a square end; prongs held by 2 mm of full section between the tongue
+        // and the slot.
+        (
+            "[phalanges.proximal.as_built]\npin_boss_radius_mm = 3.0\npin_boss_height_mm = 0.5",
+            "phalanges.proximal.as_built.pin_boss_radius_mm",
+        ),
+        (
+            "[phalanges.medial.as_built]\ntongue_width_mm = 6.0\ntongue_length_mm = 14.0\nfork_slot_width_mm = 7.0\nfork_slot_depth_mm = 14.0",
+            "phalanges.medial.as_built.fork_slot_depth_mm",
+        ),
     ];
     for (i, &(extra, key)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");

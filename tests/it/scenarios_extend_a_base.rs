@@ -82,7 +82,7 @@ fn overrides_change_one_number_and_are_validated() {
 
 /// ideal.toml extends paper.toml and switches every as-built feature and pin error off key by
 /// key: a feature paper.toml gains must be switched off there too, or the ideal finger is no
-/// longer the nominal one (regression: the clevis keys were once inherited).
+/// longer the nominal one.
 #[test]
 fn the_ideal_finger_has_nominal_links_on_exact_pins() {
     for file in ["scenarios/ideal.toml", "scenarios/ci/ideal.toml"] {
