@@ -298,6 +298,25 @@ fn pin_errors(offset: [f64; 2], links: &[Phalanx]) -> Vec<([f64; 2], [f64; 2], [
         .collect()
 }
 
+/// Every pose's fitted joint errors (from [`pin_errors`]) are the least-squares chain's within
+/// 1 % and 2e-5° (measured: within 0.0001°, 0.07 %).
+fn fitted_as_the_chain_predicts(label: &str, errors: &[([f64; 2], [f64; 2], [f64; 2])]) {
+    for (k, (truth, fitted, predicted)) in errors.iter().enumerate() {
+        eprintln!(
+            "{label}, pose {k}: joints {:.1}/{:.1}°, fitted error {:.5}/{:.5}°, predicted {:.5}/{:.5}°",
+            truth[0], truth[1], fitted[0], fitted[1], predicted[0], predicted[1]
+        );
+        for j in 0..2 {
+            assert!(
+                (fitted[j] - predicted[j]).abs() <= 0.01 * predicted[j].abs() + 2e-5,
+                "{label}, pose {k}, joint {j}: fitted {}°, predicted {}°",
+                fitted[j],
+                predicted[j]
+            );
+        }
+    }
+}
+
 /// A pin offset leaves each body's axis parallel to its pin line, so only the chain's
 /// continuity (each cylinder starts where the last ends) turns it into joint-angle errors: the
 /// fit makes them what the least-squares chain of the same points makes them. Across the link
@@ -315,21 +334,7 @@ fn a_pin_offset_biases_the_joints_as_the_least_squares_chain_of_the_same_points_
             .fold(0.0, f64::max)
     };
     for (offset, errors) in [([0.0, 0.1], &across), ([0.1, 0.0], &along)] {
-        for (k, (truth, fitted, predicted)) in errors.iter().enumerate() {
-            eprintln!(
-                "offset {offset:?} mm, pose {k}: joints {:.1}/{:.1}°, fitted error {:.5}/{:.5}°, predicted {:.5}/{:.5}°",
-                truth[0], truth[1], fitted[0], fitted[1], predicted[0], predicted[1]
-            );
-            for j in 0..2 {
-                // Measured: within 0.0001° (0.07 %) of each other.
-                assert!(
-                    (fitted[j] - predicted[j]).abs() <= 0.01 * predicted[j].abs() + 2e-5,
-                    "offset {offset:?}, pose {k}, joint {j}: fitted {}°, predicted {}°",
-                    fitted[j],
-                    predicted[j]
-                );
-            }
-        }
+        fitted_as_the_chain_predicts(&format!("offset {offset:?} mm"), errors);
     }
     // Across: the distal joint's error falls from the open finger to the most flexed pose.
     let open = across[0].1[1];
@@ -363,20 +368,7 @@ fn a_pin_offset_biases_the_joints_as_the_least_squares_chain_of_the_same_points_
 fn pin_offsets_on_every_link_give_joint_errors_that_grow_with_the_joint_angle() {
     let e = 0.1;
     let errors = pin_errors([0.0, e], &Phalanx::ALL);
-    for (k, (truth, fitted, predicted)) in errors.iter().enumerate() {
-        eprintln!(
-            "every link {e} mm across, pose {k}: joints {:.1}/{:.1}°, fitted error {:.5}/{:.5}°, predicted {:.5}/{:.5}°",
-            truth[0], truth[1], fitted[0], fitted[1], predicted[0], predicted[1]
-        );
-        for j in 0..2 {
-            assert!(
-                (fitted[j] - predicted[j]).abs() <= 0.01 * predicted[j].abs() + 2e-5,
-                "pose {k}, joint {j}: fitted {}°, predicted {}°",
-                fitted[j],
-                predicted[j]
-            );
-        }
-    }
+    fitted_as_the_chain_predicts(&format!("every link {e} mm across"), &errors);
     // The mismatch grows as 2e·sin(θ/2); its part across the neighbour, which only turning it
     // can take up (the part along it slides the tube), as e·(1 − cos θ), faster still. So each
     // joint's error at its most flexed pose exceeds its error at its least flexed by at least
