@@ -4,19 +4,22 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::Scanner;
 use crate::physics::{Mechanism, RunConditions, TruthSweep, simulate_sweep};
 use crate::rng;
 use crate::scenario::Scenario;
 
 use super::error::InstrumentError;
 use super::frame::InstrumentFrame;
-use super::laser::{LaserScan, LaserSetup, laser_point_sigmas, scan_laser_points, scan_laser_with};
+use super::laser::{
+    LaserScan, LaserSetup, laser_point_sigmas, scan_laser_points_each, scan_laser_with,
+};
 use super::link::Links;
 use super::scene::Scene;
 use super::systematics::{LaserErrors, WhiteLightErrors};
 use super::white_light::{
-    ColourScan, WhiteLightRig, WhiteLightSetup, scan_white_light_points, scan_white_light_with,
-    white_light_point_sigmas,
+    ColourScan, WhiteLightRig, WhiteLightSetup, scan_white_light_points_each,
+    scan_white_light_with, white_light_point_sigmas,
 };
 
 /// A laser run: truth of its sweep, the arm's frame and one scan per pose.
@@ -74,9 +77,7 @@ pub fn white_light_rig(s: &Scenario, seed: u64) -> Result<WhiteLightRig, Instrum
 }
 
 /// The instrument's own physical sweep (run name `name`) and a scan of each selected pose
-/// (all if None) by `scan`, with the pose's noise drawn from `instrument/<name>/noise` at the
-/// pose's index. Poses scan in parallel: each draws from its own stream, so the result is the
-/// same on any number of threads.
+/// (all if None) by `scan`, as [`scan_poses`] makes them.
 fn acquire<T: Send>(
     s: &Scenario,
     seed: u64,
@@ -85,11 +86,27 @@ fn acquire<T: Send>(
     poses: Option<&[usize]>,
     scan: impl Fn(usize, &Scene, &mut rand_chacha::ChaCha12Rng) -> Result<T, InstrumentError> + Sync,
 ) -> Result<(TruthSweep, Vec<T>), InstrumentError> {
-    let m = Mechanism::from_scenario(s);
     let truth = simulate_sweep(s, &RunConditions::draw(s, seed, name))?;
+    let scans = scan_poses(s, links, &truth, poses, |k, scene| {
+        let mut r = rng::stream(seed, &format!("instrument/{name}/noise"), k as u64);
+        scan(k, scene, &mut r)
+    })?;
+    Ok((truth, scans))
+}
+
+/// A scan by `scan` of each selected pose of `truth` (all if None), the instrument's own
+/// sweep. Poses scan in parallel: each draws from its own streams, keyed by the pose's index,
+/// so the result is the same on any number of threads.
+fn scan_poses<T: Send>(
+    s: &Scenario,
+    links: &Links,
+    truth: &TruthSweep,
+    poses: Option<&[usize]>,
+    scan: impl Fn(usize, &Scene) -> Result<T, InstrumentError> + Sync,
+) -> Result<Vec<T>, InstrumentError> {
+    let m = Mechanism::from_scenario(s);
     let all: Vec<usize> = (0..truth.poses.len()).collect();
-    let purpose = format!("instrument/{name}/noise");
-    let scans = poses
+    poses
         .unwrap_or(&all)
         .par_iter()
         .map(|&k| {
@@ -104,11 +121,23 @@ fn acquire<T: Send>(
                     ),
                 })?;
             let scene = Scene::with_links(&m, links, pose, Some(s.instruments.table.offset_mm));
-            let mut r = rng::stream(seed, &purpose, k as u64);
-            scan(k, &scene, &mut r)
+            scan(k, &scene)
         })
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok((truth, scans))
+        .collect()
+}
+
+/// The conditions of `scanner`'s own physical sweep under `seed` (the run named after it).
+pub fn scanner_conditions(s: &Scenario, seed: u64, scanner: Scanner) -> RunConditions {
+    RunConditions::draw(s, seed, scanner.name())
+}
+
+/// The white-noise stream of `scanner`'s scan of pose `k`.
+fn noise_stream(seed: u64, scanner: Scanner, k: usize) -> rand_chacha::ChaCha12Rng {
+    rng::stream(
+        seed,
+        &format!("instrument/{}/noise", scanner.name()),
+        k as u64,
+    )
 }
 
 /// Runs the laser's own sweep and scans the poses selected by `poses` (all if None).
@@ -162,56 +191,90 @@ pub type LabelledClouds = [Vec<[f64; 3]>; 3];
 /// One white-light pose as plain points (mm) and their colours.
 pub type ColouredCloud = (Vec<[f64; 3]>, Vec<[u8; 3]>);
 
-/// The laser run as plain clouds (mm, arm frame), without the per-point truth: each pose's
-/// scan is reduced as soon as it is made, so a whole sweep holds a quarter of the memory.
-/// `links` are the finger's links for `seed` ([`Links::from_scenario`]), made once for every
-/// instrument of the run.
-pub fn acquire_laser_clouds(
+/// The laser's clouds (mm, arm frame, without the per-point truth) of every pose of `truth`,
+/// the laser's own sweep of `s` under `seed`: once for the arm's systematic errors of each of
+/// `variants` (scenarios that differ from `s` in those errors alone; `&[s]` for the run
+/// itself), from one casting of each pose's rays. `links` are the finger's links for `seed`
+/// ([`Links::from_scenario`]), made once for every instrument of the run. The arm's frame,
+/// and per variant its clouds per pose; each pose's scan is reduced as soon as it is made.
+pub fn scan_laser_sweep(
     s: &Scenario,
+    variants: &[&Scenario],
     seed: u64,
     links: &Links,
-) -> Result<(TruthSweep, InstrumentFrame, Vec<LabelledClouds>), InstrumentError> {
+    truth: &TruthSweep,
+) -> Result<(InstrumentFrame, Vec<Vec<LabelledClouds>>), InstrumentError> {
     let frame = laser_frame(s, seed);
-    let errors = laser_errors(s, seed);
+    let errors: Vec<LaserErrors> = variants.iter().map(|v| laser_errors(v, seed)).collect();
     let cfg = &s.instruments.laser;
-    let (truth, clouds) = acquire(s, seed, links, "laser", None, |pose, scene, r| {
-        let setup = LaserSetup {
-            frame: &frame,
-            errors: &errors,
-            pose,
-        };
-        scan_laser_points(cfg, scene, setup, r).map(|scan| scan.clouds_mm())
+    let per_pose = scan_poses(s, links, truth, None, |pose, scene| {
+        let setups: Vec<LaserSetup> = errors
+            .iter()
+            .map(|errors| LaserSetup {
+                frame: &frame,
+                errors,
+                pose,
+            })
+            .collect();
+        let mut rngs: Vec<_> = errors
+            .iter()
+            .map(|_| noise_stream(seed, Scanner::Laser, pose))
+            .collect();
+        let scans = scan_laser_points_each(cfg, scene, &setups, &mut rngs)?;
+        Ok(scans.iter().map(LaserScan::clouds_mm).collect::<Vec<_>>())
     })?;
-    Ok((truth, frame, clouds))
+    Ok((frame, by_variant(per_pose, variants.len())))
 }
 
-/// The white-light run as plain coloured clouds (mm, rig frame), without the per-point truth;
-/// `links` as for [`acquire_laser_clouds`].
-#[allow(clippy::type_complexity)]
-pub fn acquire_white_light_clouds(
+/// The white light's coloured clouds (mm, rig frame, without the per-point truth) of every
+/// pose of `truth`, once for the rig's systematic errors of each of `variants`, as
+/// [`scan_laser_sweep`] makes the laser's.
+pub fn scan_white_light_sweep(
     s: &Scenario,
+    variants: &[&Scenario],
     seed: u64,
     links: &Links,
-) -> Result<
-    (
-        TruthSweep,
-        WhiteLightRig,
-        Vec<(Vec<[f64; 3]>, Vec<[u8; 3]>)>,
-    ),
-    InstrumentError,
-> {
+    truth: &TruthSweep,
+) -> Result<(WhiteLightRig, Vec<Vec<ColouredCloud>>), InstrumentError> {
     let rig = white_light_rig(s, seed)?;
-    let errors = white_light_errors(s, seed);
+    let errors: Vec<WhiteLightErrors> = variants
+        .iter()
+        .map(|v| white_light_errors(v, seed))
+        .collect();
     let cfg = &s.instruments.white_light;
-    let (truth, clouds) = acquire(s, seed, links, "white_light", None, |pose, scene, r| {
-        let setup = WhiteLightSetup {
-            rig: &rig,
-            errors: &errors,
-            pose,
-        };
-        scan_white_light_points(cfg, scene, setup, r).map(|scan| (scan.points_mm(), scan.colours))
+    let per_pose = scan_poses(s, links, truth, None, |pose, scene| {
+        let setups: Vec<WhiteLightSetup> = errors
+            .iter()
+            .map(|errors| WhiteLightSetup {
+                rig: &rig,
+                errors,
+                pose,
+            })
+            .collect();
+        let mut rngs: Vec<_> = errors
+            .iter()
+            .map(|_| noise_stream(seed, Scanner::WhiteLight, pose))
+            .collect();
+        let scans = scan_white_light_points_each(cfg, scene, &setups, &mut rngs)?;
+        Ok(scans
+            .into_iter()
+            .map(|scan| (scan.points_mm(), scan.colours))
+            .collect::<Vec<_>>())
     })?;
-    Ok((truth, rig, clouds))
+    Ok((rig, by_variant(per_pose, variants.len())))
+}
+
+/// Per pose, a value per variant → per variant, a value per pose.
+fn by_variant<T>(per_pose: Vec<Vec<T>>, variants: usize) -> Vec<Vec<T>> {
+    let mut out: Vec<Vec<T>> = (0..variants)
+        .map(|_| Vec::with_capacity(per_pose.len()))
+        .collect();
+    for pose in per_pose {
+        for (v, x) in out.iter_mut().zip(pose) {
+            v.push(x);
+        }
+    }
+    out
 }
 
 /// One laser pose for the Cramér–Rao bound: the clouds as delivered, and each point's noise

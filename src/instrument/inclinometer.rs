@@ -175,14 +175,26 @@ pub fn inclinometer_run(s: &Scenario, seed: u64, mounting: Phalanx) -> (RunCondi
     (run, cable_torque_nmm)
 }
 
-/// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
-pub fn read_inclinometer(
+/// One mounting's physical sweeps: with the sensor's mass and cable on the phalanx, and
+/// without them (the same run conditions), and the cable's torque as drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MountingSweeps {
+    pub mounting: Phalanx,
+    pub sweep: TruthSweep,
+    /// The sweep itself when the sensor loads nothing.
+    pub unloaded: TruthSweep,
+    /// N·mm.
+    pub cable_torque_nmm: f64,
+}
+
+/// Runs the sweeps of the inclinometer on `mounting` (its physics alone: the readings are
+/// [`read_mounting`]'s).
+pub fn mounting_sweeps(
     s: &Scenario,
     seed: u64,
     mounting: Phalanx,
-) -> Result<InclinometerRun, InstrumentError> {
+) -> Result<MountingSweeps, InstrumentError> {
     let cfg = &s.instruments.inclinometer;
-    let name = format!("inclinometer/{}", mounting.name());
     let (mut run, cable_torque_nmm) = inclinometer_run(s, seed, mounting);
     let j = mounting.index();
     let sweep = simulate_sweep(s, &run)?;
@@ -193,6 +205,35 @@ pub fn read_inclinometer(
     } else {
         sweep.clone()
     };
+    Ok(MountingSweeps {
+        mounting,
+        sweep,
+        unloaded,
+        cable_torque_nmm,
+    })
+}
+
+/// Runs the sweep with the inclinometer on `mounting` and reads it at every pose.
+pub fn read_inclinometer(
+    s: &Scenario,
+    seed: u64,
+    mounting: Phalanx,
+) -> Result<InclinometerRun, InstrumentError> {
+    Ok(read_mounting(s, seed, mounting_sweeps(s, seed, mounting)?))
+}
+
+/// The readings of the inclinometer of `s` at every pose of `sweeps`, the mounting's sweeps
+/// under `seed` (of `s`, or of a scenario that differs from it in the sensor alone).
+pub fn read_mounting(s: &Scenario, seed: u64, sweeps: MountingSweeps) -> InclinometerRun {
+    let cfg = &s.instruments.inclinometer;
+    let MountingSweeps {
+        mounting,
+        sweep,
+        unloaded,
+        cable_torque_nmm,
+    } = sweeps;
+    let name = format!("inclinometer/{}", mounting.name());
+    let j = mounting.index();
     let g = s.physics.gravity_mm_per_s2;
     let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
     let gravity = if norm > 0.0 {
@@ -214,7 +255,7 @@ pub fn read_inclinometer(
         .collect();
     let sensor = mounted.sensor;
     let (bias_deg, misalignment_deg) = (sensor.bias_deg, sensor.misalignment_deg);
-    Ok(InclinometerRun {
+    InclinometerRun {
         mounting,
         sweep,
         unloaded,
@@ -223,7 +264,7 @@ pub fn read_inclinometer(
         bias_deg,
         misalignment_deg,
         accelerometer: mounted.unit,
-    })
+    }
 }
 
 /// One mounting of the sensor as it is read: the angle-domain sensor and, when modelled, its

@@ -226,21 +226,65 @@ fn scan(
     rng: &mut impl Rng,
     keep_truth: bool,
 ) -> Result<LaserScan, InstrumentError> {
+    let mut scans = scan_each(cfg, scene, &[setup], std::slice::from_mut(rng), keep_truth)?;
+    Ok(scans.remove(0))
+}
+
+/// [`scan_laser_points`] with the arm of each of `setups` (the same pose, each setup's white
+/// noise from its own stream in `rngs`): one scan each, the same points and draws as each
+/// scan made alone, from one casting of the passes' rays (they depend on the pose and the
+/// arm's settings, not on its errors). A run scores itself with and without the systematic
+/// errors so; the casting is most of a scan.
+pub fn scan_laser_points_each<R: Rng>(
+    cfg: &LaserArm,
+    scene: &Scene,
+    setups: &[LaserSetup],
+    rngs: &mut [R],
+) -> Result<Vec<LaserScan>, InstrumentError> {
+    scan_each(cfg, scene, setups, rngs, false)
+}
+
+/// What one setup of [`scan_each`] carries from pass to pass.
+struct SetupScan<'a> {
+    setup: LaserSetup<'a>,
+    chain: LaserChain<'a>,
+    registrations: Vec<Rigid>,
+    speckle: Option<(f64, f64)>,
+    speckle_rng: rand_chacha::ChaCha12Rng,
+    stripe: Option<f64>,
+    scan: LaserScan,
+}
+
+fn scan_each<R: Rng>(
+    cfg: &LaserArm,
+    scene: &Scene,
+    setups: &[LaserSetup],
+    rngs: &mut [R],
+    keep_truth: bool,
+) -> Result<Vec<LaserScan>, InstrumentError> {
     check_laser(cfg, scene)?;
-    let chain = LaserChain::new(cfg, setup.errors, setup.frame);
+    assert_eq!(setups.len(), rngs.len(), "one stream a setup");
     let passes = cfg.passes as usize;
-    let registrations = setup.errors.registrations(setup.pose, 3 * passes);
-    let speckle = setup.errors.speckle(cfg.point_pitch_mm);
-    let mut speckle_rng = setup.errors.speckle_stream(setup.pose);
+    let mut each: Vec<SetupScan> = setups
+        .iter()
+        .map(|&setup| SetupScan {
+            setup,
+            chain: LaserChain::new(cfg, setup.errors, setup.frame),
+            registrations: setup.errors.registrations(setup.pose, 3 * passes),
+            speckle: setup.errors.speckle(cfg.point_pitch_mm),
+            speckle_rng: setup.errors.speckle_stream(setup.pose),
+            stripe: setup.errors.stripe_half_width_mm(),
+            scan: LaserScan {
+                clouds: Default::default(),
+                truth: Default::default(),
+                rays: 0,
+            },
+        })
+        .collect();
     let mut speckle_line: Vec<f64> = Vec::new();
-    let moves = setup.errors.moves_points();
-    let mut clouds: [Vec<DVec3>; 3] = Default::default();
-    let mut truth: [Vec<PointTruth>; 3] = Default::default();
-    let mut rays = 0usize;
     let n_points = (cfg.line_half_length_mm / cfg.point_pitch_mm).floor() as i64;
     let (mut origins, mut dirs, mut hits) = (Vec::new(), Vec::new(), Vec::new());
     let (mut grid, mut cast_at) = (Vec::new(), Vec::new());
-    let stripe = setup.errors.stripe_half_width_mm();
     for j in 0..3 {
         let ax = scene.axes[j];
         let a = ax.direction();
@@ -254,9 +298,11 @@ fn scan(
             .saturating_mul(n_lines + 1)
             .saturating_mul(2 * n_points.max(0) as usize + 1)
             .min(1 << 22);
-        clouds[j].reserve(most);
-        if keep_truth {
-            truth[j].reserve(most);
+        for e in &mut each {
+            e.scan.clouds[j].reserve(most);
+            if keep_truth {
+                e.scan.truth[j].reserve(most);
+            }
         }
         let mid = 0.5 * (ax.start + ax.end);
         for k in 0..cfg.passes {
@@ -264,11 +310,6 @@ fn scan(
             let n = e1 * phi.cos() + e2 * phi.sin();
             let t = a.cross(n);
             let dir = -n;
-            let pass = Pass {
-                axes: DMat3::from_cols(t, a, n),
-                registration: registrations[j * passes + k as usize]
-                    .about(mid + n * cfg.standoff_mm),
-            };
             // Every line of the pass is cast first (four rays at a time, no random draw comes
             // between them), then measured in order: the edge model needs each ray's
             // neighbours on the lines either side. The scanner head cannot be inside another
@@ -285,6 +326,7 @@ fn scan(
                     + n * cfg.standoff_mm
                     + t * ((i as f64 - n_points as f64) * cfg.point_pitch_mm)
             };
+            let mut cast_rays = 0;
             for line in 0..lines {
                 cast_at.clear();
                 origins.clear();
@@ -295,7 +337,7 @@ fn scan(
                         origins.push(o);
                     }
                 }
-                rays += origins.len();
+                cast_rays += origins.len();
                 dirs.clear();
                 dirs.resize(origins.len(), dir);
                 hits.clear();
@@ -307,93 +349,109 @@ fn scan(
                     };
                 }
             }
-            for line in 0..lines {
-                let s = -margin + line as f64 * cfg.line_pitch_mm;
-                let centre = ax.start + a * s + n * cfg.standoff_mm;
-                let motion = moves.then(|| chain.line_motion(&pass, centre));
-                let row = &grid[line * width..(line + 1) * width];
-                let cast_here = row.iter().filter(|c| !matches!(c, Cast::Blocked)).count();
-                speckle_line.clear();
-                if let Some((rho, sigma)) = speckle {
-                    ar1(&mut speckle_line, cast_here, rho, sigma, &mut speckle_rng);
-                }
-                let mut k_cast = 0usize;
-                for (i, c) in row.iter().enumerate() {
-                    let hit = match c {
-                        Cast::Blocked => continue,
-                        Cast::Miss => {
-                            k_cast += 1;
+            for (e, rng) in each.iter_mut().zip(rngs.iter_mut()) {
+                let SetupScan {
+                    setup,
+                    chain,
+                    registrations,
+                    speckle,
+                    speckle_rng,
+                    stripe,
+                    scan,
+                } = e;
+                scan.rays += cast_rays;
+                let pass = Pass {
+                    axes: DMat3::from_cols(t, a, n),
+                    registration: registrations[j * passes + k as usize]
+                        .about(mid + n * cfg.standoff_mm),
+                };
+                let moves = setup.errors.moves_points();
+                for line in 0..lines {
+                    let s = -margin + line as f64 * cfg.line_pitch_mm;
+                    let centre = ax.start + a * s + n * cfg.standoff_mm;
+                    let motion = moves.then(|| chain.line_motion(&pass, centre));
+                    let row = &grid[line * width..(line + 1) * width];
+                    let cast_here = row.iter().filter(|c| !matches!(c, Cast::Blocked)).count();
+                    speckle_line.clear();
+                    if let Some((rho, sigma)) = *speckle {
+                        ar1(&mut speckle_line, cast_here, rho, sigma, speckle_rng);
+                    }
+                    let mut k_cast = 0usize;
+                    for (i, c) in row.iter().enumerate() {
+                        let hit = match c {
+                            Cast::Blocked => continue,
+                            Cast::Miss => {
+                                k_cast += 1;
+                                continue;
+                            }
+                            Cast::Hit(h) => *h,
+                        };
+                        let sp = speckle_line.get(k_cast).copied().unwrap_or(0.0);
+                        k_cast += 1;
+                        if !keeps(j, &hit.body, hit.point, scene, cfg.hinge_band_mm) {
                             continue;
                         }
-                        Cast::Hit(h) => *h,
-                    };
-                    let sp = speckle_line.get(k_cast).copied().unwrap_or(0.0);
-                    k_cast += 1;
-                    if !keeps(j, &hit.body, hit.point, scene, cfg.hinge_band_mm) {
-                        continue;
-                    }
-                    let origin = origin_of(line, i);
-                    let edge_mm = match stripe {
-                        Some(half) => {
-                            // An edge lies between this line and a neighbour that sees
-                            // something else; the stripe reaches it if it is within half the
-                            // width.
-                            let probe = StripeProbe {
-                                scene,
-                                origin,
-                                dir,
-                                reach: 2.0 * cfg.standoff_mm,
-                                half,
-                            };
-                            let mut e = 0.0;
-                            for (side, l) in [(1.0, Some(line + 1)), (-1.0, line.checked_sub(1))] {
-                                let Some(l) = l.filter(|&l| l < lines) else {
-                                    continue;
+                        let origin = origin_of(line, i);
+                        let edge_mm = match *stripe {
+                            Some(half) => {
+                                // An edge lies between this line and a neighbour that sees
+                                // something else; the stripe reaches it if it is within half
+                                // the width.
+                                let probe = StripeProbe {
+                                    scene,
+                                    origin,
+                                    dir,
+                                    reach: 2.0 * cfg.standoff_mm,
+                                    half,
                                 };
-                                if grid[l * width + i].differs_from(&hit) {
-                                    e += probe.edge_error_mm(
-                                        setup.errors,
-                                        &hit,
-                                        a * side,
-                                        side,
-                                        &mut rays,
-                                    );
+                                let mut e = 0.0;
+                                for (side, l) in
+                                    [(1.0, Some(line + 1)), (-1.0, line.checked_sub(1))]
+                                {
+                                    let Some(l) = l.filter(|&l| l < lines) else {
+                                        continue;
+                                    };
+                                    if grid[l * width + i].differs_from(&hit) {
+                                        e += probe.edge_error_mm(
+                                            setup.errors,
+                                            &hit,
+                                            a * side,
+                                            side,
+                                            &mut scan.rays,
+                                        );
+                                    }
                                 }
+                                e
                             }
-                            e
+                            None => 0.0,
+                        };
+                        let Some(p) = chain.measure(
+                            &hit,
+                            dir,
+                            hit.body.index(),
+                            sp + edge_mm,
+                            motion.as_ref(),
+                            rng,
+                        ) else {
+                            continue;
+                        };
+                        scan.clouds[j].push(p);
+                        if !keep_truth {
+                            continue;
                         }
-                        None => 0.0,
-                    };
-                    let Some(p) = chain.measure(
-                        &hit,
-                        dir,
-                        hit.body.index(),
-                        sp + edge_mm,
-                        motion.as_ref(),
-                        rng,
-                    ) else {
-                        continue;
-                    };
-                    clouds[j].push(p);
-                    if !keep_truth {
-                        continue;
+                        scan.truth[j].push(PointTruth {
+                            hit: hit.point,
+                            normal: hit.normal,
+                            body: hit.body,
+                            viewpoint: origin,
+                            pass: (j * passes + k as usize) as u32,
+                        });
                     }
-                    truth[j].push(PointTruth {
-                        hit: hit.point,
-                        normal: hit.normal,
-                        body: hit.body,
-                        viewpoint: origin,
-                        pass: (j * passes + k as usize) as u32,
-                    });
                 }
             }
         }
     }
-    Ok(LaserScan {
-        clouds,
-        truth,
-        rays,
-    })
+    Ok(each.into_iter().map(|e| e.scan).collect())
 }
 
 /// What one ray of a pass met: nothing, a surface, or no ray at all (its origin lies inside

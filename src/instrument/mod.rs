@@ -25,21 +25,24 @@ pub use acceptance::{
 };
 pub use acquire::{
     ColouredCloud, LabelledClouds, LaserRun, LaserSigmas, WhiteLightRun, WhiteLightSigmas,
-    acquire_laser, acquire_laser_clouds, acquire_laser_sigmas, acquire_white_light,
-    acquire_white_light_clouds, acquire_white_light_sigmas, laser_errors, laser_frame,
+    acquire_laser, acquire_laser_sigmas, acquire_white_light, acquire_white_light_sigmas,
+    laser_errors, laser_frame, scan_laser_sweep, scan_white_light_sweep, scanner_conditions,
     white_light_errors, white_light_rig,
 };
 pub use error::InstrumentError;
 pub use frame::InstrumentFrame;
-pub use inclinometer::{InclinometerRun, InclinometerSensor, inclinometer_run, read_inclinometer};
+pub use inclinometer::{
+    InclinometerRun, InclinometerSensor, MountingSweeps, inclinometer_run, mounting_sweeps,
+    read_inclinometer, read_mounting,
+};
 pub use laser::{
     LaserScan, LaserSetup, PointTruth, check_laser, laser_point_sigmas, scan_laser,
-    scan_laser_points, scan_laser_with,
+    scan_laser_points, scan_laser_points_each, scan_laser_with,
 };
 pub use link::{LinkBody, LinkFrame, Links, as_built_mesh};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
 pub use systematics::{CameraDistortion, LaserErrors, Rigid, SmoothField3, WhiteLightErrors};
 pub use white_light::{
     ColourScan, WhiteLightRig, WhiteLightSetup, scan_white_light, scan_white_light_points,
-    scan_white_light_with, white_light_point_sigmas,
+    scan_white_light_points_each, scan_white_light_with, white_light_point_sigmas,
 };

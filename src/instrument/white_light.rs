@@ -262,7 +262,47 @@ fn scan(
     rng: &mut impl Rng,
     keep_truth: bool,
 ) -> Result<ColourScan, InstrumentError> {
-    let rig = setup.rig;
+    let mut scans = scan_each(cfg, scene, &[setup], std::slice::from_mut(rng), keep_truth)?;
+    Ok(scans.remove(0))
+}
+
+/// [`scan_white_light_points`] with the rig's errors of each of `setups` (the same rig and
+/// pose, each setup's white noise from its own stream in `rngs`): one scan each, the same
+/// points, colours and draws as each scan made alone, from one casting of both cameras' rays
+/// (they depend on the pose and the rig's placement, not on its errors).
+pub fn scan_white_light_points_each<R: Rng>(
+    cfg: &WhiteLight,
+    scene: &Scene,
+    setups: &[WhiteLightSetup],
+    rngs: &mut [R],
+) -> Result<Vec<ColourScan>, InstrumentError> {
+    scan_each(cfg, scene, setups, rngs, false)
+}
+
+/// One row of camera 1's pixels that see a surface facing camera 2: each pixel's column and
+/// hit, its distance to camera 2, and what camera 2 sees along the way back.
+struct RowCast {
+    seen: Vec<(usize, Hit)>,
+    dist: Vec<f64>,
+    second: Vec<Option<Hit>>,
+}
+
+fn scan_each<R: Rng>(
+    cfg: &WhiteLight,
+    scene: &Scene,
+    setups: &[WhiteLightSetup],
+    rngs: &mut [R],
+    keep_truth: bool,
+) -> Result<Vec<ColourScan>, InstrumentError> {
+    assert_eq!(setups.len(), rngs.len(), "one stream a setup");
+    let Some(first_setup) = setups.first() else {
+        return Ok(Vec::new());
+    };
+    let rig = first_setup.rig;
+    debug_assert!(
+        setups.iter().all(|u| u.rig == rig),
+        "one rig for every setup"
+    );
     if cfg.pixel_step == 0 || cfg.pixels[0] == 0 || cfg.pixels[1] == 0 {
         return Err(InstrumentError::NoRays {
             instrument: "white_light",
@@ -280,7 +320,6 @@ fn scan(
             });
         }
     }
-    let chain = WhiteLightChain::new(cfg, setup.errors, rig);
     let wd = cfg.working_distance_mm;
     let f = &rig.frame;
     // Region of interest: the finger's bounding box projected on the image plane (z = wd in
@@ -325,14 +364,14 @@ fn scan(
     let (c1, c2) = (rig.cameras[0], rig.cameras[1]);
     let ray_through = |x: f64, y: f64| (f.to_base(DVec3::new(x, y, wd)) - c1).normalize();
 
-    let mut out = ColourScan {
+    let empty = || ColourScan {
         points: Vec::new(),
         colours: Vec::new(),
         truth: Vec::new(),
         rays: 0,
     };
     if x1 <= x0 || y1 <= y0 {
-        return Ok(out);
+        return Ok(setups.iter().map(|_| empty()).collect());
     }
     let nx = ((x1 - x0) / pitch).floor() as usize;
     let ny = ((y1 - y0) / pitch).floor() as usize;
@@ -347,54 +386,19 @@ fn scan(
         dirs.extend((0..=nx).map(|ix| ray_through(x0 + ix as f64 * pitch, y0 + iy as f64 * pitch)));
         scene.cast_all(&origins, &dirs, 3.0 * wd, &mut first);
     }
-    out.rays += first.len();
-    // At most one point a pixel: no reallocation as the cloud grows (capped).
-    let most = first.len().min(1 << 22);
-    out.points.reserve(most);
-    out.colours.reserve(most);
-    if keep_truth {
-        out.truth.reserve(most);
-    }
     let cropped = crop(&first, cols, ny + 1, (margin / pitch).floor() as usize);
-    let window = setup
-        .errors
-        .window_variates(setup.pose, cols, ny + 1, cfg.pixel_step);
-    let depths: Vec<f64> = if setup.errors.terms.mixed_depth_window_px > 0.0 {
-        first
-            .iter()
-            .map(|h| h.map_or(f64::NAN, |h| h.distance))
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let mixing = setup
-        .errors
-        .depth_window(&depths, cols, ny + 1, cfg.pixel_step);
-    let mut edge_rng = setup.errors.depth_edge_stream(setup.pose);
-    // A pixel whose eight grid neighbours see its own body lies farther than the colour band
-    // from any edge (the band is narrower than the grid pitch): its mixed-colour rays would
-    // all see that body, so they are not cast (their random draws still are, to keep the
-    // stream). This took a white-light pose from 6 rays per point to about 2.
-    let interior = |ix: usize, iy: usize, body: Body| {
-        band <= pitch
-            && ix > 0
-            && iy > 0
-            && ix < nx
-            && iy < ny
-            && (iy - 1..=iy + 1).all(|jy| {
-                (ix - 1..=ix + 1).all(|jx| first[jy * cols + jx].is_some_and(|h| h.body == body))
-            })
-    };
-    // The second camera's rays of a row, cast four at a time before the row's random draws
-    // (they depend on none): the pixels that see a surface facing camera 2, their distance
-    // to it, and what camera 2 sees along the way back.
-    let (mut seen, mut back, mut dist, mut second) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // The second camera's rays of each row, cast four at a time (they depend on no random
+    // draw): the pixels that see a surface facing camera 2, their distance to it, and what
+    // camera 2 sees along the way back.
+    let mut rows = Vec::with_capacity(ny + 1);
+    let mut back = Vec::new();
     for iy in 0..=ny {
-        let y = y0 + iy as f64 * pitch;
-        seen.clear();
+        let mut row = RowCast {
+            seen: Vec::new(),
+            dist: Vec::new(),
+            second: Vec::new(),
+        };
         back.clear();
-        dist.clear();
         for ix in 0..=nx {
             let Some(hit) = first[iy * cols + ix] else {
                 continue;
@@ -408,116 +412,165 @@ fn scan(
                 continue;
             }
             let d2 = to2.length();
-            seen.push((ix, hit));
+            row.seen.push((ix, hit));
             back.push(-to2 / d2);
-            dist.push(d2);
+            row.dist.push(d2);
         }
-        out.rays += seen.len();
-        second.clear();
         let origins2 = vec![c2; back.len()];
         // Each ray's own reach (d2 + 1): cast with the longest, the extra length can only
         // add hits beyond d2 + 1, which the test below rejects as `cast` would have missed them.
-        let reach = dist.iter().copied().fold(0.0, f64::max) + 1.0;
-        scene.cast_all(&origins2, &back, reach, &mut second);
-        for (k, &(ix, hit)) in seen.iter().enumerate() {
-            let x = x0 + ix as f64 * pitch;
-            let d2 = dist[k];
-            let dir = ray_through(x, y);
-            let inside = interior(ix, iy, hit.body);
-            match second[k] {
-                Some(h2) if (h2.distance - d2).abs() < 1e-3 => {}
-                _ => continue,
-            }
-            let mix = Mix::at(window.as_deref(), iy * cols + ix);
-            let (seen_at, at_edge) = mixed_hit(mixing.as_ref(), iy * cols + ix, hit, c1, dir);
-            // The discontinuity filter's draw, for every edge point, before anything can skip
-            // it: the stream does not depend on the noise's dropouts.
-            let removed = at_edge && setup.errors.removes_at_edge(edge_rng.random::<f64>());
-            let Some(delivered) = chain.measure(&seen_at, dir, hit.body.index(), mix, rng) else {
-                continue;
-            };
-            // Mixed pixels: the colour is the mean paint seen at four points scattered within a
-            // band-width of the pixel on the image (blur, demosaicing and the sub-pixel offset
-            // between the colour image and the triangulated point), so a point near an edge
-            // can take the colour of the body across it.
-            let mut sum = [0.0; 3];
-            let mut n = 0.0;
-            for _ in 0..4 {
-                let (r, a) = (
-                    band * rng.random::<f64>().sqrt(),
-                    std::f64::consts::TAU * rng.random::<f64>(),
-                );
-                let body = if inside {
-                    Some(hit.body)
-                } else if band > 0.0 {
-                    out.rays += 1;
-                    scene
-                        .cast(c1, ray_through(x + r * a.cos(), y + r * a.sin()), 3.0 * wd)
-                        .map(|h| h.body)
-                } else {
-                    Some(hit.body)
-                };
-                if let Some(b) = body {
-                    let p = paint(cfg, b);
-                    for k in 0..3 {
-                        sum[k] += p[k];
-                    }
-                    n += 1.0;
+        let reach = row.dist.iter().copied().fold(0.0, f64::max) + 1.0;
+        scene.cast_all(&origins2, &back, reach, &mut row.second);
+        rows.push(row);
+    }
+    let mut scans = Vec::with_capacity(setups.len());
+    for (setup, rng) in setups.iter().zip(rngs.iter_mut()) {
+        let chain = WhiteLightChain::new(cfg, setup.errors, rig);
+        let mut out = empty();
+        out.rays += first.len();
+        // At most one point a pixel: no reallocation as the cloud grows (capped).
+        let most = first.len().min(1 << 22);
+        out.points.reserve(most);
+        out.colours.reserve(most);
+        if keep_truth {
+            out.truth.reserve(most);
+        }
+        let window = setup
+            .errors
+            .window_variates(setup.pose, cols, ny + 1, cfg.pixel_step);
+        let depths: Vec<f64> = if setup.errors.terms.mixed_depth_window_px > 0.0 {
+            first
+                .iter()
+                .map(|h| h.map_or(f64::NAN, |h| h.distance))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mixing = setup
+            .errors
+            .depth_window(&depths, cols, ny + 1, cfg.pixel_step);
+        let mut edge_rng = setup.errors.depth_edge_stream(setup.pose);
+        // A pixel whose eight grid neighbours see its own body lies farther than the colour band
+        // from any edge (the band is narrower than the grid pitch): its mixed-colour rays would
+        // all see that body, so they are not cast (their random draws still are, to keep the
+        // stream). This took a white-light pose from 6 rays per point to about 2.
+        let interior = |ix: usize, iy: usize, body: Body| {
+            band <= pitch
+                && ix > 0
+                && iy > 0
+                && ix < nx
+                && iy < ny
+                && (iy - 1..=iy + 1).all(|jy| {
+                    (ix - 1..=ix + 1)
+                        .all(|jx| first[jy * cols + jx].is_some_and(|h| h.body == body))
+                })
+        };
+        for (iy, RowCast { seen, dist, second }) in rows.iter().enumerate() {
+            let y = y0 + iy as f64 * pitch;
+            out.rays += seen.len();
+            for (k, &(ix, hit)) in seen.iter().enumerate() {
+                let x = x0 + ix as f64 * pitch;
+                let d2 = dist[k];
+                let dir = ray_through(x, y);
+                let inside = interior(ix, iy, hit.body);
+                match second[k] {
+                    Some(h2) if (h2.distance - d2).abs() < 1e-3 => {}
+                    _ => continue,
                 }
+                let mix = Mix::at(window.as_deref(), iy * cols + ix);
+                let (seen_at, at_edge) = mixed_hit(mixing.as_ref(), iy * cols + ix, hit, c1, dir);
+                // The discontinuity filter's draw, for every edge point, before anything can skip
+                // it: the stream does not depend on the noise's dropouts.
+                let removed = at_edge && setup.errors.removes_at_edge(edge_rng.random::<f64>());
+                let Some(delivered) = chain.measure(&seen_at, dir, hit.body.index(), mix, rng)
+                else {
+                    continue;
+                };
+                // Mixed pixels: the colour is the mean paint seen at four points scattered within a
+                // band-width of the pixel on the image (blur, demosaicing and the sub-pixel offset
+                // between the colour image and the triangulated point), so a point near an edge
+                // can take the colour of the body across it.
+                let mut sum = [0.0; 3];
+                let mut n = 0.0;
+                for _ in 0..4 {
+                    let (r, a) = (
+                        band * rng.random::<f64>().sqrt(),
+                        std::f64::consts::TAU * rng.random::<f64>(),
+                    );
+                    let body = if inside {
+                        Some(hit.body)
+                    } else if band > 0.0 {
+                        out.rays += 1;
+                        scene
+                            .cast(c1, ray_through(x + r * a.cos(), y + r * a.sin()), 3.0 * wd)
+                            .map(|h| h.body)
+                    } else {
+                        Some(hit.body)
+                    };
+                    if let Some(b) = body {
+                        let p = paint(cfg, b);
+                        for k in 0..3 {
+                            sum[k] += p[k];
+                        }
+                        n += 1.0;
+                    }
+                }
+                if n == 0.0 {
+                    sum = paint(cfg, hit.body);
+                    n = 1.0;
+                }
+                let colour = std::array::from_fn(|k| {
+                    super::noise::round(sum[k] / n + colour_noise.sample(rng)).clamp(0.0, 255.0)
+                        as u8
+                });
+                // A removed edge point has made its draws (the colour's too), so that the main
+                // stream is the same with the filter on or off.
+                if removed {
+                    continue;
+                }
+                out.points.push(delivered);
+                out.colours.push(colour);
+                if !keep_truth {
+                    continue;
+                }
+                out.truth.push(PointTruth {
+                    hit: hit.point,
+                    normal: hit.normal,
+                    body: hit.body,
+                    viewpoint: c1,
+                    pass: 0,
+                });
             }
-            if n == 0.0 {
-                sum = paint(cfg, hit.body);
-                n = 1.0;
+        }
+        // Background clutter scattered through the cropped region at table depth.
+        let kept: Vec<usize> = (0..cropped.len()).filter(|&i| cropped[i]).collect();
+        let extra = (cfg.background_fraction.max(0.0) * out.points.len() as f64).round() as usize;
+        for _ in 0..extra {
+            if kept.is_empty() {
+                break;
             }
-            let colour = std::array::from_fn(|k| {
-                super::noise::round(sum[k] / n + colour_noise.sample(rng)).clamp(0.0, 255.0) as u8
-            });
-            // A removed edge point has made its draws (the colour's too), so that the main
-            // stream is the same with the filter on or off.
-            if removed {
-                continue;
-            }
-            out.points.push(delivered);
-            out.colours.push(colour);
+            let i = kept[rng.random_range(0..kept.len())];
+            let p = DVec3::new(
+                x0 + ((i % cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
+                y0 + ((i / cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
+                wd + rng.random_range(-20.0..20.0),
+            );
+            out.points.push(quantise(p, cfg.resolution_mm));
+            out.colours.push(cfg.colours[4]);
             if !keep_truth {
                 continue;
             }
             out.truth.push(PointTruth {
-                hit: hit.point,
-                normal: hit.normal,
-                body: hit.body,
+                hit: f.to_base(p),
+                normal: DVec3::Z,
+                body: Body::Table,
                 viewpoint: c1,
                 pass: 0,
             });
         }
+        scans.push(out);
     }
-    // Background clutter scattered through the cropped region at table depth.
-    let kept: Vec<usize> = (0..cropped.len()).filter(|&i| cropped[i]).collect();
-    let extra = (cfg.background_fraction.max(0.0) * out.points.len() as f64).round() as usize;
-    for _ in 0..extra {
-        if kept.is_empty() {
-            break;
-        }
-        let i = kept[rng.random_range(0..kept.len())];
-        let p = DVec3::new(
-            x0 + ((i % cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
-            y0 + ((i / cols) as f64 + rng.random_range(-0.5..0.5)) * pitch,
-            wd + rng.random_range(-20.0..20.0),
-        );
-        out.points.push(quantise(p, cfg.resolution_mm));
-        out.colours.push(cfg.colours[4]);
-        if !keep_truth {
-            continue;
-        }
-        out.truth.push(PointTruth {
-            hit: f.to_base(p),
-            normal: DVec3::Z,
-            body: Body::Table,
-            viewpoint: c1,
-            pass: 0,
-        });
-    }
-    Ok(out)
+    Ok(scans)
 }
 
 fn range_noise(cfg: &WhiteLight) -> RangeNoise {

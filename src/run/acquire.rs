@@ -6,13 +6,13 @@ use rayon::prelude::*;
 
 use super::error::RunError;
 use crate::instrument::{
-    InclinometerRun, InstrumentFrame, Links, acquire_laser_clouds, acquire_white_light_clouds,
-    read_inclinometer,
+    InclinometerRun, InstrumentFrame, Links, MountingSweeps, mounting_sweeps, read_mounting,
+    scan_laser_sweep, scan_white_light_sweep, scanner_conditions,
 };
-use crate::physics::TruthSweep;
+use crate::physics::{TruthSweep, simulate_sweep};
 use crate::reconstruct::PoseCloud;
 use crate::scenario::Scenario;
-use crate::{PerPhalanx, Phalanx};
+use crate::{PerPhalanx, Phalanx, Scanner};
 
 /// One scanner's run: its sweep (truth), where it stood and the clouds it delivered.
 #[derive(Clone, Debug)]
@@ -36,47 +36,83 @@ pub struct Acquisitions {
 }
 
 /// Acquires with every source under `seed`.
-/// The links are made once: both scanners see the same finger.
 pub fn acquire(s: &Scenario, seed: u64) -> Result<Acquisitions, RunError> {
-    let links = Links::from_scenario(s, seed);
-    let (laser, (white, inclinometer)) = rayon::join(
-        || acquire_laser_clouds(s, seed, &links),
+    let mut each = acquire_each(s, &[s], seed)?;
+    Ok(each.swap_remove(0))
+}
+
+/// Acquires with every source under `seed`, once with the instruments of each of `variants`:
+/// scenarios that differ from `s` in the instruments' systematic errors alone (a run and the
+/// same run without them). The finger's physical sweeps, its links and every scanner ray are
+/// made once, for `s`, and shared: the variants' acquisitions are those each would make alone
+/// under `seed` (the same streams), at the cost of one run and the measurements of the rest.
+pub fn acquire_each(
+    s: &Scenario,
+    variants: &[&Scenario],
+    seed: u64,
+) -> Result<Vec<Acquisitions>, RunError> {
+    // The links (a few hundred ms for paper.toml's meshes) alongside the physical sweeps.
+    let (links, (laser_truth, (white_truth, mountings))) = rayon::join(
+        || Links::from_scenario(s, seed),
         || {
+            let sweep = |scanner| simulate_sweep(s, &scanner_conditions(s, seed, scanner));
             rayon::join(
-                || acquire_white_light_clouds(s, seed, &links),
+                || sweep(Scanner::Laser),
                 || {
-                    Phalanx::ALL
-                        .par_iter()
-                        .map(|&p| read_inclinometer(s, seed, p))
-                        .collect::<Result<Vec<_>, _>>()
+                    rayon::join(
+                        || sweep(Scanner::WhiteLight),
+                        || {
+                            Phalanx::ALL
+                                .par_iter()
+                                .map(|&p| mounting_sweeps(s, seed, p))
+                                .collect::<Result<Vec<_>, _>>()
+                        },
+                    )
                 },
             )
         },
     );
-    let (truth, frame, clouds) = laser?;
-    let laser = ScannerRun {
-        truth,
-        frame,
-        clouds: clouds.into_iter().map(PoseCloud::Labelled).collect(),
-    };
-    let (truth, rig, clouds) = white?;
-    let white_light = ScannerRun {
-        truth,
-        frame: rig.frame,
-        clouds: clouds
-            .into_iter()
-            .map(|(points, colours)| PoseCloud::Coloured { points, colours })
-            .collect(),
-    };
-    let [proximal, medial, distal] = <[InclinometerRun; 3]>::try_from(inclinometer?)
-        .unwrap_or_else(|_| unreachable!("one run per mounting"));
-    Ok(Acquisitions {
-        laser,
-        white_light,
-        inclinometer: PerPhalanx {
-            proximal,
-            medial,
-            distal,
-        },
+    let (laser_truth, white_truth, mountings) = (laser_truth?, white_truth?, mountings?);
+    let (laser, white) = rayon::join(
+        || scan_laser_sweep(s, variants, seed, &links, &laser_truth),
+        || scan_white_light_sweep(s, variants, seed, &links, &white_truth),
+    );
+    let ((frame, laser), (rig, white)) = (laser?, white?);
+    let acquisitions = variants
+        .iter()
+        .zip(laser.into_iter().zip(white))
+        .map(|(v, (laser, white))| Acquisitions {
+            laser: ScannerRun {
+                truth: laser_truth.clone(),
+                frame,
+                clouds: laser.into_iter().map(PoseCloud::Labelled).collect(),
+            },
+            white_light: ScannerRun {
+                truth: white_truth.clone(),
+                frame: rig.frame,
+                clouds: white
+                    .into_iter()
+                    .map(|(points, colours)| PoseCloud::Coloured { points, colours })
+                    .collect(),
+            },
+            inclinometer: read_mountings(v, seed, &mountings),
+        })
+        .collect();
+    Ok(acquisitions)
+}
+
+/// The inclinometer of `s` read on each mounting's sweeps.
+fn read_mountings(
+    s: &Scenario,
+    seed: u64,
+    mountings: &[MountingSweeps],
+) -> PerPhalanx<InclinometerRun> {
+    PerPhalanx::from_fn(|p| {
+        let sweeps = mountings
+            .iter()
+            .find(|m| m.mounting == p)
+            .cloned()
+            .unwrap_or_else(|| unreachable!("one sweep per mounting"));
+        read_mounting(s, seed, sweeps)
     })
 }

@@ -26,7 +26,7 @@ mod nominal;
 mod trial;
 
 pub use crate::Influence;
-pub use acquire::{Acquisitions, ScannerRun, acquire};
+pub use acquire::{Acquisitions, ScannerRun, acquire, acquire_each};
 pub use bound::scanner_bounds;
 pub use budget::{budget_arms, budget_of, budget_terms, not_modelled};
 pub use error::RunError;
@@ -88,45 +88,72 @@ impl<'a> Run<'a> {
         self
     }
 
-    /// Acquires, reconstructs and scores.
+    /// Acquires, reconstructs and scores: the run, and when the scenario's instruments have
+    /// systematic errors the same run without them, which prices them
+    /// (`without_systematics_rms_error_deg`).
     pub fn report(&self) -> Result<RunReport, RunError> {
-        let (mut report, _) = self.execute()?;
-        self.add_systematics_cost(&mut report)?;
-        Ok(report)
+        self.execute_with_cost().map(|(report, _)| report)
     }
 
     /// The report of this run alone, without the run that prices its systematic errors: what
     /// a study's trial needs.
     pub(crate) fn report_alone(&self) -> Result<RunReport, RunError> {
-        self.execute().map(|(report, _)| report)
+        let s = self.scenario;
+        let (acquired, nominal) = rayon::join(|| acquire(s, self.seed), || self.nominal_truth());
+        self.execute(s, acquired?, &*nominal?)
+            .map(|(report, _)| report)
     }
 
-    /// The same run without the instruments' systematic errors, its RMS errors into `report`
-    /// (when the scenario has any). The systematics draw on streams of their own, so the
-    /// physics and the white noise are this run's (common random numbers).
-    fn add_systematics_cost(&self, report: &mut RunReport) -> Result<(), RunError> {
-        let s = self.scenario;
-        if !has_systematics(s) {
-            return Ok(());
+    /// The nominal finger's sweep: the one given, or simulated.
+    fn nominal_truth(&self) -> Result<std::borrow::Cow<'a, NominalTruth>, RunError> {
+        match self.nominal {
+            Some(n) => Ok(std::borrow::Cow::Borrowed(n)),
+            None => nominal_truth(self.scenario).map(std::borrow::Cow::Owned),
         }
+    }
+
+    /// The run and, when its scenario has systematic errors, the same run without them, its
+    /// RMS errors into the report. The systematics draw on streams of their own, so the
+    /// physics and the white noise are this run's (common random numbers): both are acquired
+    /// together, from the same physical sweeps and the same rays ([`acquire_each`]).
+    fn execute_with_cost(&self) -> Result<(RunReport, Scored), RunError> {
+        let s = self.scenario;
         let mut off = s.clone();
         for t in crate::Influence::SYSTEMATICS {
             t.switch_off(&mut off);
         }
-        let run = Run {
-            scenario: &off,
-            ..*self
+        let variants: &[&Scenario] = if has_systematics(s) { &[s, &off] } else { &[s] };
+        // The acquisitions and the nominal sweep are independent: side by side.
+        let (acquired, nominal) = rayon::join(
+            || acquire_each(s, variants, self.seed),
+            || self.nominal_truth(),
+        );
+        let nominal = nominal?;
+        let mut each = acquired?.into_iter();
+        if variants.len() == 1 {
+            let on = each
+                .next()
+                .unwrap_or_else(|| unreachable!("one acquisition"));
+            return self.execute(s, on, &nominal);
+        }
+        let (on, without) = match (each.next(), each.next()) {
+            (Some(on), Some(without)) => (on, without),
+            _ => unreachable!("one acquisition a variant"),
         };
-        let (without, _) = run.execute()?;
+        let ((mut report, scored), without) = match rayon::join(
+            || self.execute(s, on, &nominal),
+            || self.execute(&off, without, &nominal),
+        ) {
+            (on, without) => (on?, without?.0),
+        };
         report.without_systematics_rms_error_deg = Some(without.summary.rms_error_deg);
-        Ok(())
+        Ok((report, scored))
     }
 
     /// [`Run::report`], and what the run saw (clouds, fits, the true fingers) for the
     /// recording.
     pub fn report_and_scene(&self) -> Result<(RunReport, RunScene), RunError> {
-        let (mut report, acquired) = self.execute()?;
-        self.add_systematics_cost(&mut report)?;
+        let (report, acquired) = self.execute_with_cost()?;
         let Scored { acquisitions, fits } = acquired;
         let Acquisitions {
             laser,
@@ -155,17 +182,14 @@ impl<'a> Run<'a> {
         Ok((report, scene))
     }
 
-    fn execute(&self) -> Result<(RunReport, Scored), RunError> {
-        let s = self.scenario;
-        // The acquisitions and the nominal sweep are independent: side by side.
-        let (acquired, nominal) = rayon::join(
-            || acquire(s, self.seed),
-            || match self.nominal {
-                Some(n) => Ok(n.clone()),
-                None => nominal_truth(s),
-            },
-        );
-        let (acquisitions, nominal) = (acquired?, nominal?);
+    /// Reconstructs and scores `acquisitions`, made under this run's seed with the
+    /// instruments of `s` (this run's scenario, or it without systematic errors).
+    fn execute(
+        &self,
+        s: &Scenario,
+        acquisitions: Acquisitions,
+        nominal: &NominalTruth,
+    ) -> Result<(RunReport, Scored), RunError> {
         let laser_pipeline = Pipeline::for_scanner(s, Scanner::Laser);
         let wl_pipeline = Pipeline::for_scanner(s, Scanner::WhiteLight);
         let a = &acquisitions;
