@@ -116,3 +116,41 @@ fn read_mountings(
         read_mounting(s, seed, sweeps)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variants_acquired_together_are_what_each_acquires_alone() {
+        // ci/quick.toml's instruments have every kind of systematic error (the laser's stripe
+        // edges cast rays of their own, the white light's window shares noise): its
+        // systematics-free twin, acquired alongside from the same rays, must be point for
+        // point what it acquires alone, and the scenario's own acquisition too.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/quick.toml");
+        let s = crate::scenario::load_file(&path).unwrap();
+        assert!(!s.instruments.laser.systematics.is_off());
+        assert!(!s.instruments.white_light.systematics.is_off());
+        let mut off = s.clone();
+        for t in crate::Influence::SYSTEMATICS {
+            t.switch_off(&mut off);
+        }
+        let seed = 5;
+        let together = acquire_each(&s, &[&s, &off], seed).unwrap();
+        for (v, got) in [&s, &off].into_iter().zip(&together) {
+            let alone = acquire(v, seed).unwrap();
+            assert_eq!(got.laser.clouds, alone.laser.clouds);
+            assert_eq!(got.white_light.clouds, alone.white_light.clouds);
+            assert_eq!(got.laser.frame, alone.laser.frame);
+            for p in Phalanx::ALL {
+                assert_eq!(got.inclinometer[p], alone.inclinometer[p]);
+            }
+        }
+        // And the two differ: the systematics moved the points.
+        assert_ne!(together[0].laser.clouds, together[1].laser.clouds);
+        assert_ne!(
+            together[0].white_light.clouds,
+            together[1].white_light.clouds
+        );
+    }
+}
