@@ -211,8 +211,16 @@ const STACK: usize = 64;
 const _: () =
     assert!(SAH_DEPTH + (crate::scenario::MAX_MESH_TRIANGLES / LEAF).ilog2() as usize + 2 <= STACK);
 
-/// A triangle while the hierarchy is built: centroid, corner and edges, bounds.
-type Building = (DVec3, Tri, DVec3, DVec3);
+/// A triangle while the hierarchy is built: its centroid, bounds and index in the mesh (the
+/// building moves these 80 bytes, not the triangle itself: with the whole triangle, 168 bytes
+/// a move, the build was memory-bound at 1.2 M triangles/s; docs/performance.md).
+#[derive(Clone, Copy)]
+struct Building {
+    centroid: DVec3,
+    lo: DVec3,
+    hi: DVec3,
+    index: u32,
+}
 
 /// Half the surface area of the box `lo`–`hi`.
 fn half_area(lo: DVec3, hi: DVec3) -> f64 {
@@ -226,27 +234,41 @@ fn half_area(lo: DVec3, hi: DVec3) -> f64 {
 /// makes area × triangles summed over both sides), or the median along the longest axis where
 /// every centroid falls in one bin or below [`SAH_DEPTH`] (so that no mesh, however uneven, makes
 /// the hierarchy deeper than a walk's stack). On paper.toml's links it casts faster than the
-/// median split in most pairings and costs more to build (docs/performance.md).
+/// median split in most pairings and costs more to build (docs/performance.md). The three
+/// axes are binned in one pass over the triangles.
 fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize, usize) {
     let n = part.len();
     let ext = chi - clo;
-    let bin = |c: DVec3, axis: usize| {
-        (((c[axis] - clo[axis]) * (BINS as f64 / ext[axis])) as usize).min(BINS - 1)
-    };
+    let scale = DVec3::new(
+        BINS as f64 / ext.x,
+        BINS as f64 / ext.y,
+        BINS as f64 / ext.z,
+    );
+    let bin =
+        |c: DVec3, axis: usize| (((c[axis] - clo[axis]) * scale[axis]) as usize).min(BINS - 1);
+    let binned: [bool; 3] = std::array::from_fn(|axis| ext[axis] > 0.0 && depth < SAH_DEPTH);
+    let mut count = [[0usize; BINS]; 3];
+    let mut blo = [[DVec3::INFINITY; BINS]; 3];
+    let mut bhi = [[DVec3::NEG_INFINITY; BINS]; 3];
+    if binned.iter().any(|&b| b) {
+        for t in part.iter() {
+            for axis in 0..3 {
+                if !binned[axis] {
+                    continue;
+                }
+                let b = bin(t.centroid, axis);
+                count[axis][b] += 1;
+                blo[axis][b] = blo[axis][b].min(t.lo);
+                bhi[axis][b] = bhi[axis][b].max(t.hi);
+            }
+        }
+    }
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in 0..3 {
-        if !(ext[axis] > 0.0) || depth >= SAH_DEPTH {
+        if !binned[axis] {
             continue;
         }
-        let mut count = [0usize; BINS];
-        let mut blo = [DVec3::INFINITY; BINS];
-        let mut bhi = [DVec3::NEG_INFINITY; BINS];
-        for (c, _, l, h) in part.iter() {
-            let b = bin(*c, axis);
-            count[b] += 1;
-            blo[b] = blo[b].min(*l);
-            bhi[b] = bhi[b].max(*h);
-        }
+        let (count, blo, bhi) = (&count[axis], &blo[axis], &bhi[axis]);
         // The cost of bins k.. as one side, from the top down.
         let mut upper = [0.0; BINS];
         let (mut lo, mut hi, mut m) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
@@ -283,12 +305,12 @@ fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize,
             2
         };
         let mid = n / 2;
-        part.select_nth_unstable_by(mid, |p, q| p.0[axis].total_cmp(&q.0[axis]));
+        part.select_nth_unstable_by(mid, |p, q| p.centroid[axis].total_cmp(&q.centroid[axis]));
         return (axis, mid);
     };
     let mut mid = 0;
     for j in 0..n {
-        if bin(part[j].0, axis) < first_upper {
+        if bin(part[j].centroid, axis) < first_upper {
             part.swap(mid, j);
             mid += 1;
         }
@@ -302,14 +324,15 @@ impl Bvh {
         let mut order: Vec<Building> = m
             .triangles
             .iter()
-            .map(|t| {
+            .enumerate()
+            .map(|(i, t)| {
                 let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
-                let tri = Tri {
-                    a,
-                    e1: b - a,
-                    e2: c - a,
-                };
-                ((a + b + c) / 3.0, tri, a.min(b).min(c), a.max(b).max(c))
+                Building {
+                    centroid: (a + b + c) / 3.0,
+                    lo: a.min(b).min(c),
+                    hi: a.max(b).max(c),
+                    index: i as u32,
+                }
             })
             .collect();
         let mut nodes = Vec::with_capacity(2 * order.len() / LEAF + 1);
@@ -325,11 +348,11 @@ impl Bvh {
             let part = &mut order[start..end];
             let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
             let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-            for (c, _, l, h) in part.iter() {
-                lo = lo.min(*l);
-                hi = hi.max(*h);
-                clo = clo.min(*c);
-                chi = chi.max(*c);
+            for t in part.iter() {
+                lo = lo.min(t.lo);
+                hi = hi.max(t.hi);
+                clo = clo.min(t.centroid);
+                chi = chi.max(t.centroid);
             }
             // A hair larger than the triangles, so a ray along a face's plane is not lost to
             // rounding in the slab test.
@@ -357,10 +380,19 @@ impl Bvh {
             work.push((left + 1, start + mid, end, depth + 1));
             work.push((left, start, start + mid, depth + 1));
         }
-        Bvh {
-            nodes,
-            triangles: order.into_iter().map(|(_, t, _, _)| t).collect(),
-        }
+        let triangles = order
+            .iter()
+            .map(|t| {
+                let [i, j, k] = m.triangles[t.index as usize];
+                let (a, b, c) = (v(i), v(j), v(k));
+                Tri {
+                    a,
+                    e1: b - a,
+                    e2: c - a,
+                }
+            })
+            .collect();
+        Bvh { nodes, triangles }
     }
 
     /// The nearest hit of the ray within `max`: distance and the normal facing the ray. The
