@@ -140,12 +140,11 @@ impl<'a> Run<'a> {
             (Some(on), Some(without)) => (on, without),
             _ => unreachable!("one acquisition a variant"),
         };
-        let ((mut report, scored), without) = match rayon::join(
+        let (on, without) = rayon::join(
             || self.execute(s, on, &nominal),
             || self.execute(&off, without, &nominal),
-        ) {
-            (on, without) => (on?, without?.0),
-        };
+        );
+        let ((mut report, scored), without) = (on?, without?.0);
         report.without_systematics_rms_error_deg = Some(without.summary.rms_error_deg);
         Ok((report, scored))
     }
