@@ -10,8 +10,12 @@ const TRIALS: u64 = 4;
 fn bench(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
     let s = digitus::scenario::load_file(&path).unwrap();
+    // As a study makes them: the nominal sweep and the links' hierarchies once for all trials.
     let nominal = digitus::run::nominal_truth(&s).unwrap();
-    let run = digitus::run::Run::new(&s).nominal(&nominal);
+    let templates = digitus::instrument::LinkTemplates::from_scenario(&s);
+    let run = digitus::run::Run::new(&s)
+        .nominal(&nominal)
+        .links(&templates);
     let mut g = c.benchmark_group("montecarlo");
     g.sample_size(10);
     g.throughput(Throughput::Elements(TRIALS));

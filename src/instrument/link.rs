@@ -44,6 +44,64 @@ pub struct Links {
     pub body_origin: PerPhalanx<DVec3>,
 }
 
+/// The hierarchies of a scenario's links, built once and refitted for each seed
+/// ([`Links::from_templates`]): each user mesh as loaded; each as-built link drawn without its
+/// random form error, whose hundredths of a millimetre move the vertices of a mesh of the same
+/// triangles. Every seed's links are made from these, so the tree does not depend on the
+/// seed, and a study's trials share it (a build is most of making paper.toml's links, a refit
+/// a tenth of it: docs/performance.md).
+#[derive(Clone, Default)]
+pub struct LinkTemplates {
+    /// Per phalanx, the geometry the template was made for ([`template_key`]) and its body.
+    bodies: PerPhalanx<Option<(PhalanxGeometry, Arc<LinkBody>)>>,
+}
+
+impl std::fmt::Debug for LinkTemplates {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let triangles = self
+            .bodies
+            .values()
+            .map(|b| b.as_ref().map(|(_, b)| b.triangles()))
+            .collect::<Vec<_>>();
+        f.debug_struct("LinkTemplates")
+            .field("triangles", &triangles)
+            .finish()
+    }
+}
+
+impl LinkTemplates {
+    pub fn from_scenario(s: &Scenario) -> LinkTemplates {
+        LinkTemplates {
+            bodies: PerPhalanx::from_fn(|p| template(p, &s.phalanges[p])),
+        }
+    }
+}
+
+/// What a link's template depends on: its drawing without the random form error's size, and
+/// without what does not shape the mesh (its mass, its pins).
+fn template_key(g: &PhalanxGeometry) -> PhalanxGeometry {
+    let mut key = g.clone();
+    key.as_built.form_error_rms_mm = 0.0;
+    key.mass_g = 0.0;
+    key.pin = Default::default();
+    key
+}
+
+/// Phalanx `p`'s template: its user mesh, or its as-built mesh without the form error; None
+/// for the nominal cylinder.
+fn template(p: Phalanx, g: &PhalanxGeometry) -> Option<(PhalanxGeometry, Arc<LinkBody>)> {
+    let key = template_key(g);
+    if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
+        return Some((key, Arc::new(LinkBody::new(m))));
+    }
+    if g.as_built.is_nominal() {
+        return None;
+    }
+    // No form error: the field draws nothing from the stream.
+    let body = LinkBody::new(&procedural(p, &key, 0));
+    Some((key, Arc::new(body)))
+}
+
 impl Links {
     /// Every link the nominal cylinder.
     pub fn nominal() -> Links {
@@ -53,17 +111,35 @@ impl Links {
     /// The links of `s` for the acquisitions of `seed`: each user mesh as loaded, each as-built
     /// link tessellated with its random form error drawn from `instrument/as_built/<phalanx>`
     /// (so every instrument of one seed sees the same finger, and each Monte-Carlo trial a
-    /// new one made to the same drawing).
+    /// new one made to the same drawing). [`Links::from_templates`] of the scenario's own
+    /// templates.
     pub fn from_scenario(s: &Scenario, seed: u64) -> Links {
+        Links::from_templates(s, &LinkTemplates::from_scenario(s), seed)
+    }
+
+    /// [`Links::from_scenario`] from hierarchies already built for `s`: each as-built link's
+    /// template refitted to this seed's mesh (the same tree, its boxes made anew about the
+    /// moved vertices). A template made for another drawing of a link is not used: that link
+    /// is built from its own mesh, with the result [`Links::from_scenario`] gives.
+    pub fn from_templates(s: &Scenario, templates: &LinkTemplates, seed: u64) -> Links {
         let bodies = PerPhalanx::from_fn(|p| {
             let g = &s.phalanges[p];
-            if let Some(m) = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()) {
-                return Some(Arc::new(LinkBody::new(m)));
+            let own;
+            let template = match &templates.bodies[p] {
+                Some((key, body)) if *key == template_key(g) => body,
+                _ => {
+                    own = template(p, g)?;
+                    &own.1
+                }
+            };
+            if g.mesh.is_some() || g.as_built.form_error_rms_mm == 0.0 {
+                // The link is the template's: no draw makes it differ from seed to seed.
+                return Some(template.clone());
             }
-            if g.as_built.is_nominal() {
-                return None;
-            }
-            Some(Arc::new(LinkBody::new(&procedural(p, g, seed))))
+            let mesh = procedural(p, g, seed);
+            Some(Arc::new(LinkBody {
+                bvh: template.bvh.refit(&mesh).unwrap_or_else(|| Bvh::new(&mesh)),
+            }))
         });
         Links {
             bodies,
@@ -183,6 +259,10 @@ struct Tri {
 struct Bvh {
     nodes: Vec<Node>,
     triangles: Vec<Tri>,
+    /// Each stored triangle's index in the mesh it was built from, and that mesh's triangles
+    /// (corner indices): what [`Bvh::refit`] needs.
+    source: Vec<u32>,
+    mesh_triangles: Vec<[u32; 3]>,
 }
 
 /// Triangles per leaf: measured on paper.toml's scans, 8 beats 2, 4, 16 and 32 (laser 1.44, 1.60,
@@ -318,6 +398,23 @@ fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize,
     (axis, mid)
 }
 
+/// The triangles of `m` in the order `source` gives, as corner and edges.
+fn stored_triangles(m: &TriangleMesh, source: &[u32]) -> Vec<Tri> {
+    let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
+    source
+        .iter()
+        .map(|&t| {
+            let [i, j, k] = m.triangles[t as usize];
+            let (a, b, c) = (v(i), v(j), v(k));
+            Tri {
+                a,
+                e1: b - a,
+                e2: c - a,
+            }
+        })
+        .collect()
+}
+
 impl Bvh {
     fn new(m: &TriangleMesh) -> Bvh {
         let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
@@ -380,19 +477,57 @@ impl Bvh {
             work.push((left + 1, start + mid, end, depth + 1));
             work.push((left, start, start + mid, depth + 1));
         }
-        let triangles = order
-            .iter()
-            .map(|t| {
-                let [i, j, k] = m.triangles[t.index as usize];
-                let (a, b, c) = (v(i), v(j), v(k));
-                Tri {
-                    a,
-                    e1: b - a,
-                    e2: c - a,
-                }
-            })
-            .collect();
-        Bvh { nodes, triangles }
+        let source: Vec<u32> = order.iter().map(|t| t.index).collect();
+        Bvh {
+            nodes,
+            triangles: stored_triangles(m, &source),
+            source,
+            mesh_triangles: m.triangles.clone(),
+        }
+    }
+
+    /// This tree over `m`, a mesh of the same triangles as the one it was built from with its
+    /// vertices moved: the triangles' order and the nodes kept, every box made anew from the
+    /// leaves up, as a build of this tree would make it (the same padding). Casts give the
+    /// nearest hit on `m` whatever the move; a large one only makes the tree slower. None if
+    /// `m`'s triangles differ.
+    fn refit(&self, m: &TriangleMesh) -> Option<Bvh> {
+        if m.triangles != self.mesh_triangles
+            || m.vertices.len() <= m.triangles.iter().flatten().copied().max().unwrap_or(0) as usize
+        {
+            return None;
+        }
+        let v = |i: u32| DVec3::from_array(m.vertices[i as usize]);
+        let mut nodes = self.nodes.clone();
+        // Unpadded bounds; every child is stored after its parent.
+        let mut bounds = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); nodes.len()];
+        for at in (0..nodes.len()).rev() {
+            let n = nodes[at];
+            let (lo, hi) = if n.count > 0 {
+                let start = n.first as usize;
+                self.source[start..start + n.count as usize].iter().fold(
+                    (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                    |(lo, hi), &t| {
+                        let [i, j, k] = m.triangles[t as usize];
+                        let (a, b, c) = (v(i), v(j), v(k));
+                        (lo.min(a.min(b).min(c)), hi.max(a.max(b).max(c)))
+                    },
+                )
+            } else {
+                let (l, r) = (bounds[n.first as usize], bounds[n.first as usize + 1]);
+                (l.0.min(r.0), l.1.max(r.1))
+            };
+            bounds[at] = (lo, hi);
+            let pad = DVec3::splat(1e-9 * (hi - lo).max_element().max(1.0));
+            nodes[at].lo = lo - pad;
+            nodes[at].hi = hi + pad;
+        }
+        Some(Bvh {
+            nodes,
+            triangles: stored_triangles(m, &self.source),
+            source: self.source.clone(),
+            mesh_triangles: self.mesh_triangles.clone(),
+        })
     }
 
     /// The nearest hit of the ray within `max`: distance and the normal facing the ray. The
@@ -1172,6 +1307,76 @@ mod tests {
             edges * 200 < hits,
             "{edges} of {hits} hits on another triangle than parry's"
         );
+    }
+
+    #[test]
+    fn a_template_refitted_to_a_seeds_mesh_casts_as_that_mesh_built_afresh() {
+        // A large form error (0.3 mm, ten times paper.toml's) so that the template's tree,
+        // built on the link without it, is far from the one the seed's mesh would get.
+        let mut s = crate::scenario::load_file(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"),
+        )
+        .unwrap();
+        let p = Phalanx::Medial;
+        s.phalanges[p].as_built.form_error_rms_mm = 0.3;
+        let templates = LinkTemplates::from_scenario(&s);
+        let (_, template) = templates.bodies[p].as_ref().unwrap();
+        // Refitted to the mesh it was built from, the tree is itself, box for box.
+        let formless = procedural(p, &template_key(&s.phalanges[p]), 0);
+        let same = template.bvh.refit(&formless).unwrap();
+        for (a, b) in same.nodes.iter().zip(&template.bvh.nodes) {
+            assert_eq!(
+                (a.lo, a.hi, a.first, a.count),
+                (b.lo, b.hi, b.first, b.count)
+            );
+        }
+        // A seed's links from the templates hit where its mesh built afresh does, to the bit.
+        let seed = 9;
+        let links = Links::from_templates(&s, &templates, seed);
+        let refitted = links.bodies[p].as_ref().unwrap();
+        let fresh = LinkBody::new(&procedural(p, &s.phalanges[p], seed));
+        assert!(
+            refitted.bvh.source != fresh.bvh.source,
+            "the trees should differ for the test to mean anything"
+        );
+        let mut r = rng::stream(4, "test/link/refit", 0);
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let origin = DVec3::new(
+                r.random_range(-30.0..60.0),
+                r.random_range(-30.0..30.0),
+                r.random_range(-30.0..30.0),
+            );
+            if origin.y.abs() < 12.0 && origin.z.abs() < 12.0 {
+                continue;
+            }
+            let target = DVec3::new(
+                r.random_range(-8.0..38.0),
+                r.random_range(-9.0..9.0),
+                r.random_range(-9.0..9.0),
+            );
+            let d = (target - origin).normalize();
+            let (a, b) = (
+                refitted.cast(origin, d, 200.0),
+                fresh.cast(origin, d, 200.0),
+            );
+            assert_eq!(
+                a.map(|h| h.0),
+                b.map(|h| h.0),
+                "from {origin:?} along {d:?}"
+            );
+            hits += usize::from(a.is_some());
+        }
+        assert!(hits > 5000, "{hits} hits");
+        // Another drawing of the link (a deeper groove) does not use the template: it gets its
+        // own, as if made from its scenario alone.
+        let mut other = s.clone();
+        other.phalanges[p].as_built.groove_depth_mm = 0.8;
+        let from_other = Links::from_templates(&other, &templates, seed);
+        let alone = Links::from_scenario(&other, seed);
+        let source = |l: &Links| l.bodies[p].as_ref().unwrap().bvh.source.clone();
+        assert_eq!(source(&from_other), source(&alone));
+        assert_ne!(source(&from_other), source(&links));
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub use laser::{
     LaserScan, LaserSetup, PointTruth, check_laser, laser_point_sigmas, scan_laser,
     scan_laser_points, scan_laser_points_each, scan_laser_with,
 };
-pub use link::{LinkBody, LinkFrame, Links, as_built_mesh};
+pub use link::{LinkBody, LinkFrame, LinkTemplates, Links, as_built_mesh};
 pub use scene::{Body, Hit, PhalanxAxis, Scene};
 pub use systematics::{CameraDistortion, LaserErrors, Rigid, SmoothField3, WhiteLightErrors};
 pub use white_light::{

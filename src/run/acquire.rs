@@ -6,8 +6,8 @@ use rayon::prelude::*;
 
 use super::error::RunError;
 use crate::instrument::{
-    InclinometerRun, InstrumentFrame, Links, MountingSweeps, mounting_sweeps, read_mounting,
-    scan_laser_sweep, scan_white_light_sweep, scanner_conditions,
+    InclinometerRun, InstrumentFrame, LinkTemplates, Links, MountingSweeps, mounting_sweeps,
+    read_mounting, scan_laser_sweep, scan_white_light_sweep, scanner_conditions,
 };
 use crate::physics::{TruthSweep, simulate_sweep};
 use crate::reconstruct::PoseCloud;
@@ -35,9 +35,19 @@ pub struct Acquisitions {
     pub inclinometer: PerPhalanx<InclinometerRun>,
 }
 
+/// Where a run's links come from.
+#[derive(Clone, Copy)]
+pub enum LinkSource<'a> {
+    /// Built for the run from its scenario ([`Links::from_scenario`]).
+    Scenario,
+    /// Refitted from templates made once for the scenario ([`Links::from_templates`]): the
+    /// same links, made faster.
+    Templates(&'a LinkTemplates),
+}
+
 /// Acquires with every source under `seed`.
 pub fn acquire(s: &Scenario, seed: u64) -> Result<Acquisitions, RunError> {
-    let mut each = acquire_each(s, &[s], seed)?;
+    let mut each = acquire_each(s, &[s], seed, LinkSource::Scenario)?;
     Ok(each.swap_remove(0))
 }
 
@@ -50,10 +60,14 @@ pub fn acquire_each(
     s: &Scenario,
     variants: &[&Scenario],
     seed: u64,
+    links: LinkSource,
 ) -> Result<Vec<Acquisitions>, RunError> {
     // The links (a few hundred ms for paper.toml's meshes) alongside the physical sweeps.
     let (links, (laser_truth, (white_truth, mountings))) = rayon::join(
-        || Links::from_scenario(s, seed),
+        || match links {
+            LinkSource::Scenario => Links::from_scenario(s, seed),
+            LinkSource::Templates(t) => Links::from_templates(s, t, seed),
+        },
         || {
             let sweep = |scanner| simulate_sweep(s, &scanner_conditions(s, seed, scanner));
             rayon::join(
@@ -136,7 +150,7 @@ mod tests {
             t.switch_off(&mut off);
         }
         let seed = 5;
-        let together = acquire_each(&s, &[&s, &off], seed).unwrap();
+        let together = acquire_each(&s, &[&s, &off], seed, LinkSource::Scenario).unwrap();
         for (v, got) in [&s, &off].into_iter().zip(&together) {
             let alone = acquire(v, seed).unwrap();
             assert_eq!(got.laser.clouds, alone.laser.clouds);

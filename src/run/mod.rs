@@ -26,7 +26,7 @@ mod nominal;
 mod trial;
 
 pub use crate::Influence;
-pub use acquire::{Acquisitions, ScannerRun, acquire, acquire_each};
+pub use acquire::{Acquisitions, LinkSource, ScannerRun, acquire, acquire_each};
 pub use bound::scanner_bounds;
 pub use budget::{budget_arms, budget_of, budget_terms, not_modelled};
 pub use error::RunError;
@@ -37,7 +37,7 @@ pub use trial::summarize_study;
 use rayon::prelude::*;
 
 use crate::exchange::{Geometry, to_sorted_json};
-use crate::instrument::Links;
+use crate::instrument::{LinkTemplates, Links};
 use crate::reconstruct::{FittedAxis, NominalFinger, Pipeline, PoseCloud, estimate_angles};
 use crate::report::{RunScene, ScannerScene};
 use crate::scenario::Scenario;
@@ -51,6 +51,7 @@ pub struct Run<'a> {
     scenario: &'a Scenario,
     seed: u64,
     nominal: Option<&'a NominalTruth>,
+    links: Option<&'a LinkTemplates>,
     reconstructor: Option<&'a ExternalReconstructor>,
 }
 
@@ -64,6 +65,7 @@ impl<'a> Run<'a> {
             scenario,
             seed: scenario.seed,
             nominal: None,
+            links: None,
             reconstructor: None,
         }
     }
@@ -79,6 +81,22 @@ impl<'a> Run<'a> {
     pub fn nominal(mut self, nominal: &'a NominalTruth) -> Run<'a> {
         self.nominal = Some(nominal);
         self
+    }
+
+    /// Makes the links from `templates`, made once for this run's scenario
+    /// ([`LinkTemplates::from_scenario`]; a study makes them once for all trials), instead of
+    /// building them: the same links.
+    pub fn links(mut self, templates: &'a LinkTemplates) -> Run<'a> {
+        self.links = Some(templates);
+        self
+    }
+
+    /// Where this run's links come from.
+    fn link_source(&self) -> LinkSource<'a> {
+        match self.links {
+            Some(t) => LinkSource::Templates(t),
+            None => LinkSource::Scenario,
+        }
     }
 
     /// Reconstructs the scanners' poses with an external program instead of the built-in
@@ -99,7 +117,11 @@ impl<'a> Run<'a> {
     /// a study's trial needs.
     pub(crate) fn report_alone(&self) -> Result<RunReport, RunError> {
         let s = self.scenario;
-        let (acquired, nominal) = rayon::join(|| acquire(s, self.seed), || self.nominal_truth());
+        let (acquired, nominal) = rayon::join(
+            || acquire_each(s, &[s], self.seed, self.link_source()),
+            || self.nominal_truth(),
+        );
+        let acquired = acquired.map(|mut each| each.swap_remove(0));
         self.execute(s, acquired?, &*nominal?)
             .map(|(report, _)| report)
     }
@@ -125,7 +147,7 @@ impl<'a> Run<'a> {
         let variants: &[&Scenario] = if has_systematics(s) { &[s, &off] } else { &[s] };
         // The acquisitions and the nominal sweep are independent: side by side.
         let (acquired, nominal) = rayon::join(
-            || acquire_each(s, variants, self.seed),
+            || acquire_each(s, variants, self.seed, self.link_source()),
             || self.nominal_truth(),
         );
         let nominal = nominal?;

@@ -3,6 +3,7 @@
 
 use super::nominal::nominal_truth;
 use super::{Run, RunError};
+use crate::instrument::LinkTemplates;
 use crate::scenario::Scenario;
 use crate::study::{
     StudyOutcome, StudyPlan, StudySummary, TrialRecord, TrialSink, drive_study, efficiency,
@@ -35,6 +36,16 @@ impl Run<'_> {
             None => {
                 simulated = nominal_truth(self.scenario)?;
                 self.nominal(&simulated)
+            }
+        };
+        // The links' hierarchies once for every trial (each trial refits them to its own
+        // draw of the form error).
+        let templates;
+        let run = match run.links {
+            Some(_) => run,
+            None => {
+                templates = LinkTemplates::from_scenario(self.scenario);
+                run.links(&templates)
             }
         };
         let StudyOutcome { records, adaptive } = drive_study(plan, prior, sink, &|i| run.trial(i))?;
