@@ -492,28 +492,29 @@ fn scan_each<R: Rng>(
                 // can take the colour of the body across it.
                 let mut sum = [0.0; 3];
                 let mut n = 0.0;
-                for _ in 0..4 {
-                    let (r, a) = (
+                // The four points drawn first, then cast together (four rays from one camera
+                // a band apart walk the hierarchy as one): the same draws in the same order.
+                let draws: [(f64, f64); 4] = std::array::from_fn(|_| {
+                    (
                         band * rng.random::<f64>().sqrt(),
                         std::f64::consts::TAU * rng.random::<f64>(),
-                    );
-                    let body = if inside {
-                        Some(hit.body)
-                    } else if band > 0.0 {
-                        out.rays += 1;
-                        scene
-                            .cast(c1, ray_through(x + r * a.cos(), y + r * a.sin()), 3.0 * wd)
-                            .map(|h| h.body)
-                    } else {
-                        Some(hit.body)
-                    };
-                    if let Some(b) = body {
-                        let p = paint(cfg, b);
-                        for k in 0..3 {
-                            sum[k] += p[k];
-                        }
-                        n += 1.0;
+                    )
+                });
+                let bodies = if inside || !(band > 0.0) {
+                    [Some(hit.body); 4]
+                } else {
+                    out.rays += 4;
+                    let dirs = draws.map(|(r, a)| ray_through(x + r * a.cos(), y + r * a.sin()));
+                    scene
+                        .cast4([c1; 4], dirs, 3.0 * wd)
+                        .map(|h| h.map(|h| h.body))
+                };
+                for b in bodies.into_iter().flatten() {
+                    let p = paint(cfg, b);
+                    for k in 0..3 {
+                        sum[k] += p[k];
                     }
+                    n += 1.0;
                 }
                 if n == 0.0 {
                     sum = paint(cfg, hit.body);
