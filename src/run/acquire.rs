@@ -62,36 +62,34 @@ pub fn acquire_each(
     seed: u64,
     links: LinkSource,
 ) -> Result<Vec<Acquisitions>, RunError> {
-    // The links (a few hundred ms for paper.toml's meshes) alongside the physical sweeps.
-    let (links, (laser_truth, (white_truth, mountings))) = rayon::join(
-        || match links {
-            LinkSource::Scenario => Links::from_scenario(s, seed),
-            LinkSource::Templates(t) => Links::from_templates(s, t, seed),
-        },
-        || {
-            let sweep = |scanner| simulate_sweep(s, &scanner_conditions(s, seed, scanner));
-            rayon::join(
-                || sweep(Scanner::Laser),
-                || {
-                    rayon::join(
-                        || sweep(Scanner::WhiteLight),
-                        || {
-                            Phalanx::ALL
-                                .par_iter()
-                                .map(|&p| mounting_sweeps(s, seed, p))
-                                .collect::<Result<Vec<_>, _>>()
-                        },
-                    )
-                },
-            )
-        },
-    );
-    let (laser_truth, white_truth, mountings) = (laser_truth?, white_truth?, mountings?);
-    let (laser, white) = rayon::join(
-        || scan_laser_sweep(s, variants, seed, &links, &laser_truth),
-        || scan_white_light_sweep(s, variants, seed, &links, &white_truth),
-    );
-    let ((frame, laser), (rig, white)) = (laser?, white?);
+    // The links (a few hundred ms for paper.toml's meshes) alongside the scanners' sweeps,
+    // then their scans; the inclinometer's sweeps, which no scan waits for, beside all that.
+    let scanned = || {
+        let (links, (laser_truth, white_truth)) = rayon::join(
+            || match links {
+                LinkSource::Scenario => Links::from_scenario(s, seed),
+                LinkSource::Templates(t) => Links::from_templates(s, t, seed),
+            },
+            || {
+                let sweep = |scanner| simulate_sweep(s, &scanner_conditions(s, seed, scanner));
+                rayon::join(|| sweep(Scanner::Laser), || sweep(Scanner::WhiteLight))
+            },
+        );
+        let (laser_truth, white_truth) = (laser_truth?, white_truth?);
+        let (laser, white) = rayon::join(
+            || scan_laser_sweep(s, variants, seed, &links, &laser_truth),
+            || scan_white_light_sweep(s, variants, seed, &links, &white_truth),
+        );
+        Ok::<_, RunError>((laser_truth, white_truth, laser?, white?))
+    };
+    let (scanned, mountings) = rayon::join(scanned, || {
+        Phalanx::ALL
+            .par_iter()
+            .map(|&p| mounting_sweeps(s, seed, p))
+            .collect::<Result<Vec<_>, _>>()
+    });
+    let (laser_truth, white_truth, (frame, laser), (rig, white)) = scanned?;
+    let mountings = mountings?;
     let acquisitions = variants
         .iter()
         .zip(laser.into_iter().zip(white))
