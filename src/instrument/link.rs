@@ -132,7 +132,8 @@ impl Links {
                     &own.1
                 }
             };
-            if g.mesh.is_some() || g.as_built.form_error_rms_mm == 0.0 {
+            let user_mesh = g.mesh.as_ref().and_then(|m| m.triangles.as_ref()).is_some();
+            if user_mesh || g.as_built.form_error_rms_mm == 0.0 {
                 // The link is the template's: no draw makes it differ from seed to seed.
                 return Some(template.clone());
             }
@@ -385,7 +386,13 @@ fn split(part: &mut [Building], clo: DVec3, chi: DVec3, depth: usize) -> (usize,
             2
         };
         let mid = n / 2;
-        part.select_nth_unstable_by(mid, |p, q| p.centroid[axis].total_cmp(&q.centroid[axis]));
+        // Ties broken by the triangle's index, so the halves do not depend on how the standard
+        // library's selection orders equal keys.
+        part.select_nth_unstable_by(mid, |p, q| {
+            p.centroid[axis]
+                .total_cmp(&q.centroid[axis])
+                .then(p.index.cmp(&q.index))
+        });
         return (axis, mid);
     };
     let mut mid = 0;
@@ -492,7 +499,8 @@ impl Bvh {
     /// nearest hit on `m` whatever the move; a large one only makes the tree slower. None if
     /// `m`'s triangles differ.
     fn refit(&self, m: &TriangleMesh) -> Option<Bvh> {
-        if m.triangles != self.mesh_triangles
+        if self.triangles.is_empty()
+            || m.triangles != self.mesh_triangles
             || m.vertices.len() <= m.triangles.iter().flatten().copied().max().unwrap_or(0) as usize
         {
             return None;
@@ -1311,7 +1319,7 @@ mod tests {
 
     #[test]
     fn a_template_refitted_to_a_seeds_mesh_casts_as_that_mesh_built_afresh() {
-        // A large form error (0.3 mm, ten times paper.toml's) so that the template's tree,
+        // A large form error (0.3 mm, fifteen times paper.toml's) so that the template's tree,
         // built on the link without it, is far from the one the seed's mesh would get.
         let mut s = crate::scenario::load_file(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"),

@@ -299,7 +299,7 @@ fn scan_each<R: Rng>(
         return Ok(Vec::new());
     };
     let rig = first_setup.rig;
-    debug_assert!(
+    assert!(
         setups.iter().all(|u| u.rig == rig),
         "one rig for every setup"
     );

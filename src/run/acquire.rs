@@ -62,6 +62,18 @@ pub fn acquire_each(
     seed: u64,
     links: LinkSource,
 ) -> Result<Vec<Acquisitions>, RunError> {
+    let without_systematics = |v: &Scenario| {
+        let mut v = v.clone();
+        for t in crate::Influence::SYSTEMATICS {
+            t.switch_off(&mut v);
+        }
+        v
+    };
+    let bare = without_systematics(s);
+    assert!(
+        variants.iter().all(|v| without_systematics(v) == bare),
+        "acquire_each: a variant differs from the scenario in more than its systematic errors"
+    );
     // The links (a few hundred ms for paper.toml's meshes) alongside the scanners' sweeps,
     // then their scans; the inclinometer's sweeps, which no scan waits for, beside all that.
     let scanned = || {
@@ -136,7 +148,8 @@ mod tests {
     #[test]
     fn variants_acquired_together_are_what_each_acquires_alone() {
         // ci/quick.toml's instruments have every kind of systematic error (the laser's stripe
-        // edges cast rays of their own, the white light's window shares noise): its
+        // edges cast rays of their own, the white light's window shares noise, the
+        // inclinometer's accelerometer has its bias and scale errors): its
         // systematics-free twin, acquired alongside from the same rays, must be point for
         // point what it acquires alone, and the scenario's own acquisition too.
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/quick.toml");
@@ -158,11 +171,14 @@ mod tests {
                 assert_eq!(got.inclinometer[p], alone.inclinometer[p]);
             }
         }
-        // And the two differ: the systematics moved the points.
+        // And the two differ: the systematics moved the points and the readings.
         assert_ne!(together[0].laser.clouds, together[1].laser.clouds);
         assert_ne!(
             together[0].white_light.clouds,
             together[1].white_light.clouds
         );
+        let readings =
+            |a: &Acquisitions| Phalanx::ALL.map(|p| a.inclinometer[p].readings_deg.clone());
+        assert_ne!(readings(&together[0]), readings(&together[1]));
     }
 }

@@ -4,7 +4,8 @@ pub enum RunError {
     /// A sweep could not be simulated or scanned.
     #[error("acquisition failed: {0}")]
     Acquisition(#[from] crate::instrument::InstrumentError),
-    /// The nominal finger's sweep could not be simulated.
+    /// A physical sweep (a scanner's, a mounting's or the nominal finger's) could not be
+    /// simulated.
     #[error("acquisition failed: {0}")]
     Physics(#[from] crate::physics::PhysicsError),
     /// The external reconstructor's folder could not be made.
