@@ -62,13 +62,6 @@ pub fn acquire_each(
     seed: u64,
     links: LinkSource,
 ) -> Result<Vec<Acquisitions>, RunError> {
-    let without_systematics = |v: &Scenario| {
-        let mut v = v.clone();
-        for t in crate::Influence::SYSTEMATICS {
-            t.switch_off(&mut v);
-        }
-        v
-    };
     let bare = without_systematics(s);
     assert!(
         variants.iter().all(|v| without_systematics(v) == bare),
@@ -125,6 +118,16 @@ pub fn acquire_each(
     Ok(acquisitions)
 }
 
+/// `s` with every instrument's systematic errors switched off: the twin a run prices them
+/// against.
+pub(crate) fn without_systematics(s: &Scenario) -> Scenario {
+    let mut off = s.clone();
+    for t in crate::Influence::SYSTEMATICS {
+        t.switch_off(&mut off);
+    }
+    off
+}
+
 /// The inclinometer of `s` read on each mounting's sweeps.
 fn read_mountings(
     s: &Scenario,
@@ -156,10 +159,7 @@ mod tests {
         let s = crate::scenario::load_file(&path).unwrap();
         assert!(!s.instruments.laser.systematics.is_off());
         assert!(!s.instruments.white_light.systematics.is_off());
-        let mut off = s.clone();
-        for t in crate::Influence::SYSTEMATICS {
-            t.switch_off(&mut off);
-        }
+        let off = without_systematics(&s);
         let seed = 5;
         let together = acquire_each(&s, &[&s, &off], seed, LinkSource::Scenario).unwrap();
         for (v, got) in [&s, &off].into_iter().zip(&together) {

@@ -140,10 +140,7 @@ impl<'a> Run<'a> {
     /// together, from the same physical sweeps and the same rays ([`acquire_each`]).
     fn execute_with_cost(&self) -> Result<(RunReport, Scored), RunError> {
         let s = self.scenario;
-        let mut off = s.clone();
-        for t in crate::Influence::SYSTEMATICS {
-            t.switch_off(&mut off);
-        }
+        let off = acquire::without_systematics(s);
         let variants: &[&Scenario] = if has_systematics(s) { &[s, &off] } else { &[s] };
         // The acquisitions and the nominal sweep are independent: side by side.
         let (acquired, nominal) = rayon::join(
