@@ -283,7 +283,7 @@ fn scan_each<R: Rng>(
         .collect();
     let mut speckle_line: Vec<f64> = Vec::new();
     let n_points = (cfg.line_half_length_mm / cfg.point_pitch_mm).floor() as i64;
-    let (mut origins, mut dirs, mut hits) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut origins, mut hits) = (Vec::new(), Vec::new());
     let (mut grid, mut cast_at) = (Vec::new(), Vec::new());
     for j in 0..3 {
         let ax = scene.axes[j];
@@ -338,10 +338,14 @@ fn scan_each<R: Rng>(
                     }
                 }
                 cast_rays += origins.len();
-                dirs.clear();
-                dirs.resize(origins.len(), dir);
                 hits.clear();
-                scene.cast_all(&origins, &dirs, 2.0 * cfg.standoff_mm, &mut hits);
+                scene.cast_line(
+                    Body::phalanx(j),
+                    &origins,
+                    dir,
+                    2.0 * cfg.standoff_mm,
+                    &mut hits,
+                );
                 for (&i, h) in cast_at.iter().zip(&hits) {
                     grid[line * width + i] = match h {
                         Some(h) => Cast::Hit(*h),

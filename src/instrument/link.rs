@@ -23,6 +23,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use wide::f64x4;
 
+use super::section::{Facing, Sections};
 use crate::exchange::TriangleMesh;
 use crate::rng;
 use crate::scenario::{AsBuilt, LinkAxis, PhalanxGeometry, Scenario};
@@ -32,6 +33,8 @@ use crate::{PerPhalanx, Phalanx};
 /// volume hierarchy.
 pub struct LinkBody {
     bvh: Bvh,
+    /// Its triangles binned along the link, for a laser line's cut (`section.rs`).
+    sections: Sections,
 }
 
 /// The finger's links as the scanners see them: `None` where a phalanx is the nominal
@@ -98,7 +101,7 @@ fn template(p: Phalanx, g: &PhalanxGeometry) -> Option<(PhalanxGeometry, Arc<Lin
         return None;
     }
     // No form error: the field draws nothing from the stream.
-    let body = LinkBody::new(&procedural(p, &key, 0));
+    let body = LinkBody::outward(&procedural(p, &key, 0));
     Some((key, Arc::new(body)))
 }
 
@@ -140,6 +143,7 @@ impl Links {
             let mesh = procedural(p, g, seed);
             Some(Arc::new(LinkBody {
                 bvh: template.bvh.refit(&mesh).unwrap_or_else(|| Bvh::new(&mesh)),
+                sections: Sections::new(&mesh, Facing::Outward),
             }))
         });
         Links {
@@ -198,8 +202,23 @@ impl Links {
 }
 
 impl LinkBody {
+    /// The link of any closed mesh (a user's: its winding is known only to enclose a positive
+    /// volume).
     pub fn new(m: &TriangleMesh) -> LinkBody {
-        LinkBody { bvh: Bvh::new(m) }
+        LinkBody {
+            bvh: Bvh::new(m),
+            sections: Sections::new(m, Facing::Both),
+        }
+    }
+
+    /// The link of a mesh of closed shells each wound outwards (the procedural links): a laser
+    /// line's cut skips the faces turned away from its rays, which no ray from outside meets
+    /// first.
+    pub fn outward(m: &TriangleMesh) -> LinkBody {
+        LinkBody {
+            bvh: Bvh::new(m),
+            sections: Sections::new(m, Facing::Outward),
+        }
     }
 
     /// Entry distance and outward normal of the ray from `o` along unit `d` (starting outside
@@ -216,6 +235,28 @@ impl LinkBody {
         max: [f64; 4],
     ) -> [Option<(f64, DVec3)>; 4] {
         self.bvh.cast4(o, d, max)
+    }
+
+    /// The nearest hits of parallel rays along unit `dir` whose origins lie in order on one
+    /// line in the plane x = `x`, link frame (a laser line across this link): each ray's
+    /// normal facing it where it hits, its distance in `max` (each ray's limit, lowered to its
+    /// hit). None where the rays are not so (then nothing is cast).
+    pub(crate) fn cast_section(
+        &self,
+        x: f64,
+        dir: DVec3,
+        origins: &[DVec3],
+        max: &mut [f64],
+    ) -> Option<Vec<Option<DVec3>>> {
+        let mut hit = vec![u32::MAX; origins.len()];
+        if !self.sections.cut(x, dir, origins, max, &mut hit) {
+            return None;
+        }
+        Some(
+            hit.iter()
+                .map(|&k| (k != u32::MAX).then(|| self.sections.facing(k, dir)))
+                .collect(),
+        )
     }
 
     /// Whether `p` is inside the link's bounds (the scanners' test for a head inside a body).

@@ -14,6 +14,7 @@ mod laser;
 mod link;
 mod noise;
 mod scene;
+mod section;
 mod systematics;
 mod white_light;
 

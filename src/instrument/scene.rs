@@ -86,6 +86,24 @@ struct Capped {
     bound2: f64,
 }
 
+/// The nearest hits of four rays so far: the distance to beat, and the body met with its
+/// normal (lanes where `body` is None carry no normal).
+struct Nearest4 {
+    limit: f64x4,
+    normal: [f64x4; 3],
+    body: [Option<Body>; 4],
+}
+
+impl Nearest4 {
+    fn none(limit: f64x4) -> Nearest4 {
+        Nearest4 {
+            limit,
+            normal: [f64x4::ZERO; 3],
+            body: [None; 4],
+        }
+    }
+}
+
 /// Four rays, by coordinate.
 pub(crate) struct Rays4 {
     ox: f64x4,
@@ -399,6 +417,23 @@ impl Scene {
     /// [`Scene::cast`] for four rays at once, each lane bit for bit what `cast` gives it:
     /// the scanners' loops cast their rays in fours where no random draw comes between them.
     pub fn cast4(&self, origins: [DVec3; 4], dirs: [DVec3; 4], max_mm: f64) -> [Option<Hit>; 4] {
+        self.cast4_over(
+            self.shapes.iter(),
+            origins,
+            dirs,
+            Nearest4::none(f64x4::splat(max_mm)),
+        )
+    }
+
+    /// The nearest hits of four rays on the bodies of `shapes` and the table, starting from
+    /// what `nearest` holds (a body already met, or none, and the distance to beat).
+    fn cast4_over<'a>(
+        &self,
+        shapes: impl Iterator<Item = &'a (Body, Shape)>,
+        origins: [DVec3; 4],
+        dirs: [DVec3; 4],
+        nearest: Nearest4,
+    ) -> [Option<Hit>; 4] {
         let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
         let rays = Rays4 {
             ox: lane(&|k| origins[k].x),
@@ -408,10 +443,12 @@ impl Scene {
             dy: lane(&|k| dirs[k].y),
             dz: lane(&|k| dirs[k].z),
         };
-        let mut limit = f64x4::splat(max_mm);
-        let mut normal = [f64x4::ZERO; 3];
-        let mut body: [Option<Body>; 4] = [None; 4];
-        for (b, shape) in &self.shapes {
+        let Nearest4 {
+            mut limit,
+            mut normal,
+            mut body,
+        } = nearest;
+        for (b, shape) in shapes {
             let (hit, t, n) = match shape {
                 Shape::Cylinder(c) => c.cast4(&rays, limit),
                 Shape::Mesh { body, frame, .. } => {
@@ -461,6 +498,75 @@ impl Scene {
             });
             self.table_hit(origin, dir, limit[k]).or(best)
         })
+    }
+
+    /// [`Scene::cast_all`] for the rays of one laser line across `target`: parallel, along
+    /// unit `dir`, their origins in order on one line perpendicular to the phalanx's axis.
+    /// Where `target` is a mesh, its surface is cut once along the line's plane
+    /// (`LinkBody::cast_section`) rather than walked ray by ray, and the other bodies are then
+    /// tested for what lies nearer. The same hits as `cast_all`, to rounding (and but for
+    /// which body a ray meeting two at one distance reports).
+    pub fn cast_line(
+        &self,
+        target: Body,
+        origins: &[DVec3],
+        dir: DVec3,
+        max_mm: f64,
+        out: &mut Vec<Option<Hit>>,
+    ) {
+        let section = self.shapes.iter().find_map(|(b, shape)| match shape {
+            Shape::Mesh { body, frame, .. } if *b == target => {
+                let d = frame.dir_to_link(dir);
+                let o: Vec<DVec3> = origins.iter().map(|p| frame.to_link(*p)).collect();
+                let x = o.first()?.x;
+                // The line's plane across the link, to well below a nanometre.
+                let flat = d.x.abs() <= 1e-12 && o.iter().all(|p| (p.x - x).abs() <= 1e-9);
+                if !flat {
+                    return None;
+                }
+                let mut best = vec![max_mm; o.len()];
+                let normals = body.cast_section(x, d, &o, &mut best)?;
+                let normals: Vec<Option<DVec3>> = normals
+                    .into_iter()
+                    .map(|n| n.map(|n| frame.dir_to_base(n)))
+                    .collect();
+                Some((best, normals))
+            }
+            _ => None,
+        });
+        for (k, o) in origins.chunks(4).enumerate() {
+            // A short last chunk repeats its last ray in the spare lanes (each lane is cast on
+            // its own).
+            let at = |j: usize| 4 * k + j.min(o.len() - 1);
+            let four = std::array::from_fn(|j| origins[at(j)]);
+            let hits = match &section {
+                Some((best, normals)) => {
+                    let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+                    let nearest = Nearest4 {
+                        limit: lane(&|j| best[at(j)]),
+                        normal: [
+                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.x)),
+                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.y)),
+                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.z)),
+                        ],
+                        body: std::array::from_fn(|j| normals[at(j)].map(|_| target)),
+                    };
+                    self.cast4_over(
+                        self.shapes.iter().filter(|(b, _)| *b != target),
+                        four,
+                        [dir; 4],
+                        nearest,
+                    )
+                }
+                None => self.cast4_over(
+                    self.shapes.iter(),
+                    four,
+                    [dir; 4],
+                    Nearest4::none(f64x4::splat(max_mm)),
+                ),
+            };
+            out.extend(hits.into_iter().take(o.len()));
+        }
     }
 
     /// [`Scene::cast`] for each ray of `origins` and `dirs` (the same length), in fours.
@@ -646,6 +752,86 @@ mod tests {
             }
             assert!(hits > 1500, "{hits} hits");
         }
+    }
+
+    #[test]
+    fn a_laser_line_cut_across_its_link_hits_where_its_rays_walk() {
+        // paper.toml's as-built finger at three poses, its links as the run makes them
+        // (outward shells: the cut skips faces turned away) and as a user's meshes would be
+        // (any winding: every face cut). Laser lines like the arm's over each phalanx and its
+        // hinge bands, from random directions round it, at the arm's line pitch and at random
+        // offsets: each ray's hit from the cut is the one its own walk finds, body for body,
+        // to a nanometre.
+        use crate::physics::{RunConditions, simulate_sweep};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+        let s = crate::scenario::load_file(&path).unwrap();
+        let mech = Mechanism::from_scenario(&s);
+        let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+        let built = Links::from_scenario(&s, 7);
+        let meshes = Links::meshes(&s, 7);
+        let user = Links {
+            bodies: crate::PerPhalanx::from_fn(|p| {
+                let mut m = meshes[p].clone();
+                // `meshes` places each in its link frame; a body is in its own.
+                let o = built.body_origin[p];
+                for v in &mut m.vertices {
+                    *v = (DVec3::from_array(*v) - o).to_array();
+                }
+                Some(Arc::new(LinkBody::new(&m)))
+            }),
+            body_origin: built.body_origin.clone(),
+        };
+        let mut r = crate::rng::stream(5, "test/cast_line", 0);
+        let (mut rays, mut hits, mut others) = (0, 0, 0);
+        for links in [&built, &user] {
+            for pose in [0, 5, 10] {
+                let scene = Scene::with_links(&mech, links, &sweep.poses[pose], Some(40.0));
+                for j in 0..3 {
+                    let ax = scene.axes[j];
+                    let a = ax.direction();
+                    let e2 = a.cross(DVec3::Z).normalize();
+                    for line in 0..40 {
+                        let along = if line % 2 == 0 {
+                            -2.5 + 0.5
+                                * r.random_range(0..(2.0 * ax.length() + 10.0) as usize) as f64
+                        } else {
+                            r.random_range(-2.5..ax.length() + 2.5)
+                        };
+                        let phi = r.random_range(0.0..TAU);
+                        let n = DVec3::Z * phi.cos() + e2 * phi.sin();
+                        let t = a.cross(n);
+                        let origins: Vec<DVec3> = (0..=100)
+                            .map(|i| ax.start + a * along + n * 40.0 + t * ((i - 50) as f64 * 0.2))
+                            .filter(|o| !scene.contains(*o))
+                            .collect();
+                        let mut cut = Vec::new();
+                        scene.cast_line(Body::phalanx(j), &origins, -n, 80.0, &mut cut);
+                        let mut walked = Vec::new();
+                        scene.cast_all(&origins, &vec![-n; origins.len()], 80.0, &mut walked);
+                        assert_eq!(cut.len(), origins.len());
+                        for (c, w) in cut.iter().zip(&walked) {
+                            rays += 1;
+                            match (c, w) {
+                                (None, None) => {}
+                                (Some(c), Some(w)) => {
+                                    assert_eq!(c.body, w.body);
+                                    assert!((c.distance - w.distance).abs() < 1e-9);
+                                    assert!(c.normal.dot(w.normal) > 0.9);
+                                    hits += 1;
+                                    others += usize::from(c.body != Body::phalanx(j));
+                                }
+                                _ => panic!("pose {pose}, phalanx {j}: cut {c:?}, walk {w:?}"),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // The lines met their phalanges and, in the hinge bands, their neighbours.
+        assert!(
+            hits > rays / 2 && others > 100,
+            "{rays} rays, {hits} hits, {others} others"
+        );
     }
 
     #[test]
