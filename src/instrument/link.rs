@@ -4,7 +4,8 @@
 //! A link is the nominal cylinder (cast in closed form, `scene.rs`), a procedural as-built
 //! surface tessellated from `[phalanges.<name>.as_built]`, or the user's mesh. Meshes are cast
 //! through the hierarchy of boxes below, four rays at a time, after a test against the mesh's
-//! bounding box in the link frame, which most rays of a scan miss.
+//! bounding box in the link frame, which most rays of a scan miss; a laser line across its own
+//! link is cut along its plane instead (`section.rs`).
 //!
 //! The procedural body is r(x, azimuth) about a centre line, azimuth measured about x from +y
 //! (palmar) towards +z, sampled on a grid of about `tessellation_mm` and closed by two fans; a

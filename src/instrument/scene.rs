@@ -779,7 +779,7 @@ mod tests {
                 }
                 Some(Arc::new(LinkBody::new(&m)))
             }),
-            body_origin: built.body_origin.clone(),
+            body_origin: built.body_origin,
         };
         let mut r = crate::rng::stream(5, "test/cast_line", 0);
         let (mut rays, mut hits, mut others) = (0, 0, 0);

@@ -23,12 +23,25 @@ pub(crate) enum Facing {
     Outward,
 }
 
-/// One triangle's entry in a bin: its x extent and its index in the mesh.
+/// One triangle's entry in a bin: its x extent, rounded outwards to single precision (12
+/// bytes an entry, not 24: the cut checks the corners themselves), and its index in the mesh.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
-    lo: f64,
-    hi: f64,
+    lo: f32,
+    hi: f32,
     triangle: u32,
+}
+
+/// The greatest single-precision value at or below `x`.
+fn f32_below(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x { f.next_down() } else { f }
+}
+
+/// The least single-precision value at or above `x`.
+fn f32_above(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x { f.next_up() } else { f }
 }
 
 /// A mesh's triangles binned along x, with what a cut needs of the mesh.
@@ -107,8 +120,8 @@ impl Sections {
         for (t, &(lo, hi)) in extents.iter().enumerate() {
             for b in bin(lo)..=bin(hi) {
                 entries[fill[b] as usize] = Entry {
-                    lo,
-                    hi,
+                    lo: f32_below(lo),
+                    hi: f32_above(hi),
                     triangle: t as u32,
                 };
                 fill[b] += 1;
@@ -205,17 +218,19 @@ impl Sections {
         };
         let entries = &self.entries[self.starts[b] as usize..self.starts[b + 1] as usize];
         for e in entries {
-            if !(e.lo <= x && x < e.hi) {
+            if !(e.lo as f64 <= x && x <= e.hi as f64) {
                 continue;
             }
             let c = self.triangles[e.triangle as usize];
             let [a, b, cc] = c.map(|i| v[i as usize]);
+            let above = [a.x > x, b.x > x, cc.x > x];
+            if above[0] == above[1] && above[1] == above[2] {
+                continue;
+            }
             if self.facing == Facing::Outward && (b - a).cross(cc - a).dot(dir) >= 0.0 {
                 continue;
             }
-            let above = [a.x > x, b.x > x, cc.x > x];
-            // The two edges whose ends lie either side (a triangle with x < its highest corner
-            // has one corner above and one not).
+            // The two edges whose ends lie either side.
             let mut ends = [(0.0, 0.0); 2];
             let mut m = 0;
             for k in 0..3 {
