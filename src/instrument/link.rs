@@ -255,7 +255,7 @@ impl LinkBody {
         }
         Some(
             hit.iter()
-                .map(|&k| (k != u32::MAX).then(|| self.sections.facing(k, dir)))
+                .map(|&k| (k != u32::MAX).then(|| self.sections.normal_against(k, dir)))
                 .collect(),
         )
     }

@@ -41,7 +41,7 @@ pub use laser::{
     scan_laser_points, scan_laser_points_each, scan_laser_with,
 };
 pub use link::{LinkBody, LinkFrame, LinkTemplates, Links, as_built_mesh};
-pub use scene::{Body, Hit, PhalanxAxis, Scene};
+pub use scene::{Body, Hit, LineCast, PhalanxAxis, Scene};
 pub use systematics::{CameraDistortion, LaserErrors, Rigid, SmoothField3, WhiteLightErrors};
 pub use white_light::{
     ColourScan, WhiteLightRig, WhiteLightSetup, scan_white_light, scan_white_light_points,

@@ -86,6 +86,15 @@ struct Capped {
     bound2: f64,
 }
 
+/// How [`Scene::cast_line`] cast a line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LineCast {
+    /// Its phalanx's mesh cut along the line's plane.
+    Cut,
+    /// Each ray walked (the phalanx a cylinder, or the line not flat across it).
+    Walked,
+}
+
 /// The nearest hits of four rays so far: the distance to beat, and the body met with its
 /// normal (lanes where `body` is None carry no normal).
 struct Nearest4 {
@@ -413,7 +422,6 @@ impl Scene {
         })
     }
 
-    /// The hit of the ray on one finger body alone (None for the table or a miss).
     /// [`Scene::cast`] for four rays at once, each lane bit for bit what `cast` gives it:
     /// the scanners' loops cast their rays in fours where no random draw comes between them.
     pub fn cast4(&self, origins: [DVec3; 4], dirs: [DVec3; 4], max_mm: f64) -> [Option<Hit>; 4] {
@@ -501,11 +509,12 @@ impl Scene {
     }
 
     /// [`Scene::cast_all`] for the rays of one laser line across `target`: parallel, along
-    /// unit `dir`, their origins in order on one line perpendicular to the phalanx's axis.
-    /// Where `target` is a mesh, its surface is cut once along the line's plane
-    /// (`LinkBody::cast_section`) rather than walked ray by ray, and the other bodies are then
-    /// tested for what lies nearer. The same hits as `cast_all`, to rounding (and but for
-    /// which body a ray meeting two at one distance reports).
+    /// unit `dir`, their origins in order on one line perpendicular to the phalanx's axis and
+    /// outside every body (as the scanners' containment test leaves them). Where `target` is a
+    /// mesh, its surface is cut once along the line's plane (`LinkBody::cast_section`) rather
+    /// than walked ray by ray, and the other bodies are then tested for what lies nearer. The
+    /// same hits as `cast_all`, to rounding (and but for which body a ray meeting two at one
+    /// distance reports); says which way it went.
     pub fn cast_line(
         &self,
         target: Body,
@@ -513,7 +522,7 @@ impl Scene {
         dir: DVec3,
         max_mm: f64,
         out: &mut Vec<Option<Hit>>,
-    ) {
+    ) -> LineCast {
         let section = self.shapes.iter().find_map(|(b, shape)| match shape {
             Shape::Mesh { body, frame, .. } if *b == target => {
                 let d = frame.dir_to_link(dir);
@@ -567,6 +576,10 @@ impl Scene {
             };
             out.extend(hits.into_iter().take(o.len()));
         }
+        match section {
+            Some(_) => LineCast::Cut,
+            None => LineCast::Walked,
+        }
     }
 
     /// [`Scene::cast`] for each ray of `origins` and `dirs` (the same length), in fours.
@@ -592,6 +605,7 @@ impl Scene {
         }
     }
 
+    /// The hit of the ray on one finger body alone (None for the table or a miss).
     pub fn cast_body(&self, origin: DVec3, dir: DVec3, max_mm: f64, body: Body) -> Option<Hit> {
         let (_, shape) = self.shapes.iter().find(|(b, _)| *b == body)?;
         let (t, normal) = shape.cast(origin, dir, max_mm)?;
@@ -760,8 +774,8 @@ mod tests {
         // (outward shells: the cut skips faces turned away) and as a user's meshes would be
         // (any winding: every face cut). Laser lines like the arm's over each phalanx and its
         // hinge bands, from random directions round it, at the arm's line pitch and at random
-        // offsets: each ray's hit from the cut is the one its own walk finds, body for body,
-        // to a nanometre.
+        // offsets: every line is cut, and each ray's hit from the cut is the one its own walk
+        // finds, body for body, to 1e-9 mm.
         use crate::physics::{RunConditions, simulate_sweep};
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
         let s = crate::scenario::load_file(&path).unwrap();
@@ -805,7 +819,8 @@ mod tests {
                             .filter(|o| !scene.contains(*o))
                             .collect();
                         let mut cut = Vec::new();
-                        scene.cast_line(Body::phalanx(j), &origins, -n, 80.0, &mut cut);
+                        let how = scene.cast_line(Body::phalanx(j), &origins, -n, 80.0, &mut cut);
+                        assert_eq!(how, LineCast::Cut);
                         let mut walked = Vec::new();
                         scene.cast_all(&origins, &vec![-n; origins.len()], 80.0, &mut walked);
                         assert_eq!(cut.len(), origins.len());

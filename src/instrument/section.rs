@@ -23,8 +23,8 @@ pub(crate) enum Facing {
     Outward,
 }
 
-/// One triangle's entry in a bin: its x extent, rounded outwards to single precision (12
-/// bytes an entry, not 24: the cut checks the corners themselves), and its index in the mesh.
+/// One triangle's entry in a bin: its x extent, rounded outwards to single precision (the cut
+/// checks the corners themselves; 12 bytes an entry), and its index in the mesh.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     lo: f32,
@@ -85,28 +85,45 @@ impl Sections {
             .map(|(lo, hi)| hi - lo)
             .filter(|d| *d > 0.0)
             .collect();
-        let bins = if sizes.is_empty() || !(length > 0.0) {
+        let mut bins = if sizes.is_empty() || !(length > 0.0) {
             1
         } else {
             let mid = sizes.len() / 2;
             let (_, median, _) = sizes.select_nth_unstable_by(mid, f64::total_cmp);
             ((length / *median).ceil() as usize).clamp(1, MOST_BINS)
         };
-        let scale = if length > 0.0 {
-            bins as f64 / length
-        } else {
-            0.0
+        let scale_of = |bins: usize| {
+            if length > 0.0 {
+                bins as f64 / length
+            } else {
+                0.0
+            }
         };
-        let bin = |x: f64| (((x - x0) * scale) as usize).min(bins - 1);
-        // Counting sort of the entries by bin.
+        let bin_of = |x: f64, bins: usize| (((x - x0) * scale_of(bins)) as usize).min(bins - 1);
+        // A mesh of many long triangles and more short ones would list each long one in
+        // thousands of bins: fewer bins, until the entries are at most a few a triangle.
+        let budget = 4 * extents.len() as u64 + 64;
+        while bins > 1 {
+            let listed: u64 = extents
+                .iter()
+                .map(|&(lo, hi)| (bin_of(hi, bins) - bin_of(lo, bins) + 1) as u64)
+                .sum();
+            if listed <= budget {
+                break;
+            }
+            bins /= 2;
+        }
+        let scale = scale_of(bins);
+        let bin = |x: f64| bin_of(x, bins);
+        // Counting sort of the entries by bin (at most `budget` of them, or one a triangle).
         let mut starts = vec![0u32; bins + 1];
         for &(lo, hi) in &extents {
-            for b in bin(lo)..=bin(hi) {
-                starts[b + 1] += 1;
+            for at in bin(lo)..=bin(hi) {
+                starts[at + 1] += 1;
             }
         }
-        for b in 0..bins {
-            starts[b + 1] += starts[b];
+        for at in 0..bins {
+            starts[at + 1] += starts[at];
         }
         let mut fill = starts.clone();
         let mut entries = vec![
@@ -118,13 +135,13 @@ impl Sections {
             starts[bins] as usize
         ];
         for (t, &(lo, hi)) in extents.iter().enumerate() {
-            for b in bin(lo)..=bin(hi) {
-                entries[fill[b] as usize] = Entry {
+            for at in bin(lo)..=bin(hi) {
+                entries[fill[at] as usize] = Entry {
                     lo: f32_below(lo),
                     hi: f32_above(hi),
                     triangle: t as u32,
                 };
-                fill[b] += 1;
+                fill[at] += 1;
             }
         }
         Sections {
@@ -146,7 +163,10 @@ impl Sections {
     /// A vertex is above the plane or not (on it or below); a triangle is cut where its corners
     /// differ, each such edge at one point computed from its two vertices in one order, so two
     /// triangles sharing an edge cut it at the same point and the section is watertight: no
-    /// ray passes between two segments (a walk's edge tests need a tolerance for that).
+    /// ray passes between two segments (a walk's edge tests need a tolerance for that). A face
+    /// lying in the plane itself (a flat end at exactly x) is not cut: a ray along it grazes
+    /// it, and the walk's tolerance may report that graze where the cut reports what lies
+    /// beyond (a set of lines of measure zero).
     pub fn cut(
         &self,
         x: f64,
@@ -171,8 +191,8 @@ impl Sections {
         }
         let w: Vec<f64> = origins.iter().map(|o| (*o - o0).dot(dir)).collect();
         // Where to start looking for the first ray at or past an offset: the rays' offsets in
-        // cells of their mean spacing, each cell's first ray (a binary search a segment was a
-        // quarter of the cut).
+        // cells of their mean spacing, each cell's first ray (in place of a binary search a
+        // segment, which measured a quarter of the cut).
         let n = u.len();
         let span = u[n - 1];
         let per = if n > 1 && span > 0.0 {
@@ -208,15 +228,17 @@ impl Sections {
         if !(at >= 0.0) || self.entries.is_empty() {
             return true;
         }
-        let b = (at as usize).min(bins - 1);
+        let bin = (at as usize).min(bins - 1);
         let v = &self.vertices;
-        let cut = |a: u32, b: u32| {
+        // Where the plane crosses the edge between vertices `a` and `b`, in the section's
+        // offset and depth.
+        let crossing = |a: u32, b: u32| {
             let (a, b) = if a < b { (a, b) } else { (b, a) };
             let (p, q) = (v[a as usize], v[b as usize]);
             let c = p + (q - p) * ((x - p.x) / (q.x - p.x));
             ((c - o0).dot(along), (c - o0).dot(dir))
         };
-        let entries = &self.entries[self.starts[b] as usize..self.starts[b + 1] as usize];
+        let entries = &self.entries[self.starts[bin] as usize..self.starts[bin + 1] as usize];
         for e in entries {
             if !(e.lo as f64 <= x && x <= e.hi as f64) {
                 continue;
@@ -236,7 +258,7 @@ impl Sections {
             for k in 0..3 {
                 let l = (k + 1) % 3;
                 if above[k] != above[l] {
-                    ends[m] = cut(c[k], c[l]);
+                    ends[m] = crossing(c[k], c[l]);
                     m += 1;
                 }
             }
@@ -265,8 +287,8 @@ impl Sections {
         true
     }
 
-    /// Triangle `k`'s unit normal facing against `dir`: as the hierarchy's cast gives it.
-    pub fn facing(&self, k: u32, dir: DVec3) -> DVec3 {
+    /// Triangle `k`'s unit normal turned against `dir`: as the hierarchy's cast gives it.
+    pub fn normal_against(&self, k: u32, dir: DVec3) -> DVec3 {
         let [a, b, c] = self.triangles[k as usize].map(|i| self.vertices[i as usize]);
         let n = (b - a).cross(c - a).normalize();
         if n.dot(dir) > 0.0 { -n } else { n }
@@ -335,13 +357,51 @@ mod tests {
                             *t >= outer - 1e-9 && *t <= inner + 1e-9,
                             "z = {z}: {t} against {outer}–{inner}"
                         );
-                        let n = sections.facing(*k, dir);
+                        let n = sections.normal_against(*k, dir);
                         assert!(n.dot(-dir) >= 0.0);
                     } else if z.abs() > 8.0 + 1e-9 {
                         assert_eq!(*k, u32::MAX, "z = {z}");
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn long_slivers_among_short_triangles_keep_the_index_a_few_entries_a_triangle() {
+        // Regression: the bins were as long as the median triangle, so a mesh whose short
+        // triangles outnumber its long slivers (near-flat caps beside sides one triangle long)
+        // listed every sliver in up to 65 536 bins: 2 000 slivers made 131 M entries.
+        let mut m = TriangleMesh::default();
+        let mut push = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+            let i = m.vertices.len() as u32;
+            m.vertices.extend([a, b, c]);
+            m.triangles.push([i, i + 1, i + 2]);
+        };
+        for k in 0..3000 {
+            let y = k as f64 * 0.01;
+            push([0.0, y, 0.0], [1e-4, y, 1.0], [0.0, y + 0.01, 0.0]);
+        }
+        for k in 0..2000 {
+            let z = k as f64 * 0.01;
+            push([0.0, 5.0, z], [40.0, 5.0, z], [40.0, 5.0, z + 0.01]);
+        }
+        let sections = Sections::new(&m, Facing::Both);
+        let n = m.triangles.len();
+        assert!(
+            sections.entries.len() <= 4 * n + 64,
+            "{} entries",
+            sections.entries.len()
+        );
+        // Still an index: a line at x = 20 finds the slivers, as each ray's own test does.
+        let origins: Vec<DVec3> = (0..50)
+            .map(|i| DVec3::new(20.0, 10.0, i as f64 * 0.4 + 0.002))
+            .collect();
+        let (mut best, mut hit) = (vec![100.0; 50], vec![u32::MAX; 50]);
+        assert!(sections.cut(20.0, DVec3::NEG_Y, &origins, &mut best, &mut hit));
+        // At x = 20 the sliver from z = k/100 covers z to z + 0.005, in the plane y = 5.
+        for (o, t) in origins.iter().zip(&best) {
+            assert!((t - 5.0).abs() < 1e-9, "z = {}: {t}", o.z);
         }
     }
 
