@@ -206,19 +206,20 @@ impl LinkBody {
     /// The link of any closed mesh (a user's: its winding is known only to enclose a positive
     /// volume).
     pub fn new(m: &TriangleMesh) -> LinkBody {
-        LinkBody {
-            bvh: Bvh::new(m),
-            sections: Sections::new(m, Facing::Both),
-        }
+        LinkBody::facing(m, Facing::Both)
     }
 
     /// The link of a mesh of closed shells each wound outwards (the procedural links): a laser
     /// line's cut skips the faces turned away from its rays, which no ray from outside meets
     /// first.
     pub fn outward(m: &TriangleMesh) -> LinkBody {
+        LinkBody::facing(m, Facing::Outward)
+    }
+
+    fn facing(m: &TriangleMesh, facing: Facing) -> LinkBody {
         LinkBody {
             bvh: Bvh::new(m),
-            sections: Sections::new(m, Facing::Outward),
+            sections: Sections::new(m, facing),
         }
     }
 

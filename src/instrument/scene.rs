@@ -640,16 +640,26 @@ mod tests {
     use rapier3d_f64::parry::query::{Ray, RayCast};
     use rapier3d_f64::parry::shape::Cylinder;
 
-    #[test]
-    fn four_rays_at_once_are_four_single_casts_bit_for_bit() {
-        // paper.toml's finger at three poses, rays from all around towards points near it
-        // (hits on every body, the caps and the table, grazing rays and misses), four at a time
-        // from a common origin (the white-light camera's case) and from four origins.
+    /// paper.toml, its mechanism and its nominal sweep of 11 poses.
+    fn paper_finger() -> (
+        crate::scenario::Scenario,
+        Mechanism,
+        crate::physics::TruthSweep,
+    ) {
         use crate::physics::{RunConditions, simulate_sweep};
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
         let s = crate::scenario::load_file(&path).unwrap();
         let mech = Mechanism::from_scenario(&s);
         let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+        (s, mech, sweep)
+    }
+
+    #[test]
+    fn four_rays_at_once_are_four_single_casts_bit_for_bit() {
+        // paper.toml's finger at three poses, rays from all around towards points near it
+        // (hits on every body, the caps and the table, grazing rays and misses), four at a time
+        // from a common origin (the white-light camera's case) and from four origins.
+        let (_, mech, sweep) = paper_finger();
         let mut r = crate::rng::stream(4, "test/cast4", 0);
         let (mut hits, mut caps, mut tables) = (0, 0, 0);
         for pose in [0, 5, 10] {
@@ -776,11 +786,7 @@ mod tests {
         // hinge bands, from random directions round it, at the arm's line pitch and at random
         // offsets: every line is cut, and each ray's hit from the cut is the one its own walk
         // finds, body for body, to 1e-9 mm.
-        use crate::physics::{RunConditions, simulate_sweep};
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
-        let s = crate::scenario::load_file(&path).unwrap();
-        let mech = Mechanism::from_scenario(&s);
-        let sweep = simulate_sweep(&s, &RunConditions::nominal(11)).unwrap();
+        let (s, mech, sweep) = paper_finger();
         let built = Links::from_scenario(&s, 7);
         let meshes = Links::meshes(&s, 7);
         let user = Links {
