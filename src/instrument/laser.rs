@@ -330,9 +330,13 @@ fn scan_each<R: Rng>(
             for line in 0..lines {
                 cast_at.clear();
                 origins.clear();
+                // The line's heads lie on a segment: only the bodies near it can hold one.
+                let (first, last) = (origin_of(line, 0), origin_of(line, width - 1));
+                let slack = DVec3::splat(1e-9);
+                let near = scene.containment_near(first.min(last) - slack, first.max(last) + slack);
                 for i in 0..width {
                     let o = origin_of(line, i);
-                    if !scene.contains(o) {
+                    if !near.contains(o) {
                         cast_at.push(i);
                         origins.push(o);
                     }

@@ -76,9 +76,17 @@ impl std::fmt::Debug for LinkTemplates {
 impl LinkTemplates {
     pub fn from_scenario(s: &Scenario) -> LinkTemplates {
         LinkTemplates {
-            bodies: PerPhalanx::from_fn(|p| template(p, &s.phalanges[p])),
+            bodies: per_phalanx_in_parallel(|p| template(p, &s.phalanges[p])),
         }
     }
+}
+
+/// `f` of each phalanx, the three side by side (each link is made from its own drawing and
+/// stream alone, so the order changes nothing).
+fn per_phalanx_in_parallel<T: Send>(f: impl Fn(Phalanx) -> T + Sync) -> PerPhalanx<T> {
+    let [a, b, c] = Phalanx::ALL;
+    let (x, (y, z)) = rayon::join(|| f(a), || rayon::join(|| f(b), || f(c)));
+    PerPhalanx::from_array([x, y, z])
 }
 
 /// What a link's template depends on: its drawing without the random form error's size, and
@@ -126,7 +134,7 @@ impl Links {
     /// moved vertices). A template made for another drawing of a link is not used: that link
     /// is built from its own mesh, with the result [`Links::from_scenario`] gives.
     pub fn from_templates(s: &Scenario, templates: &LinkTemplates, seed: u64) -> Links {
-        let bodies = PerPhalanx::from_fn(|p| {
+        let bodies = per_phalanx_in_parallel(|p| {
             let g = &s.phalanges[p];
             let own;
             let template = match &templates.bodies[p] {
@@ -259,6 +267,12 @@ impl LinkBody {
                 .map(|&k| (k != u32::MAX).then(|| self.sections.normal_against(k, dir)))
                 .collect(),
         )
+    }
+
+    /// The link's bounds, link frame (its hierarchy's root box): None for a mesh without
+    /// triangles.
+    pub(crate) fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.bvh.nodes.first().map(|n| (n.lo, n.hi))
     }
 
     /// Whether `p` is inside the link's bounds (the scanners' test for a head inside a body).

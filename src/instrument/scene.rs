@@ -278,6 +278,46 @@ enum Shape {
 }
 
 impl Shape {
+    /// Whether the body could meet anything inside the box from `lo` to `hi` (base frame):
+    /// the cylinder's bounding sphere, or the mesh's bounds in its link frame, meets the box
+    /// (a nanometre's slack).
+    fn may_meet(&self, lo: DVec3, hi: DVec3) -> bool {
+        match self {
+            Shape::Cylinder(c) => {
+                let gap = (c.centre.clamp(lo, hi) - c.centre).length_squared();
+                gap <= c.bound2 + 1e-9
+            }
+            Shape::Mesh { body, frame, .. } => {
+                let Some((blo, bhi)) = body.bounds() else {
+                    return false;
+                };
+                let (l, h) = (0..8).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), k| {
+                    let corner = DVec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x },
+                        if k & 2 == 0 { lo.y } else { hi.y },
+                        if k & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let p = frame.to_link(corner);
+                    (l.min(p), h.max(p))
+                });
+                let slack = DVec3::splat(1e-9);
+                l.cmple(bhi + slack).all() && h.cmpge(blo - slack).all()
+            }
+        }
+    }
+
+    /// Whether a point inside the box from `lo` to `hi` could be inside the body by
+    /// [`Shape::contains`]: the box meets the cylinder's bounding sphere, or for a mesh its
+    /// nominal cylinder's or its bounds.
+    fn may_contain_within(&self, lo: DVec3, hi: DVec3) -> bool {
+        let sphere =
+            |c: &Capped| (c.centre.clamp(lo, hi) - c.centre).length_squared() <= c.bound2 + 1e-9;
+        match self {
+            Shape::Cylinder(c) => sphere(c),
+            Shape::Mesh { nominal, .. } => sphere(nominal) || self.may_meet(lo, hi),
+        }
+    }
+
     fn cast(&self, o: DVec3, d: DVec3, max: f64) -> Option<(f64, DVec3)> {
         match self {
             Shape::Cylinder(c) => c.cast(o, d, max),
@@ -298,6 +338,19 @@ impl Shape {
                 nominal,
             } => nominal.contains(p) || body.bounds_contain(frame.to_link(p)),
         }
+    }
+}
+
+/// The bodies of a scene near a box, for [`Scene::contains`] inside it
+/// ([`Scene::containment_near`]).
+pub struct Containment<'a> {
+    shapes: Vec<&'a Shape>,
+}
+
+impl Containment<'_> {
+    /// Whether `p` (inside the box the containment was made for) is inside any finger body.
+    pub fn contains(&self, p: DVec3) -> bool {
+        self.shapes.iter().any(|shape| shape.contains(p))
     }
 }
 
@@ -543,6 +596,25 @@ impl Scene {
             }
             _ => None,
         });
+        // The other bodies that a ray of the line could meet short of its limit: those whose
+        // bounds meet the box of the rays from their origins to their limits (most lines lie
+        // far from the neighbouring links and the base).
+        let others: Vec<&(Body, Shape)> = match &section {
+            Some((best, _)) => {
+                let (lo, hi) = origins.iter().zip(best).fold(
+                    (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                    |(lo, hi), (o, t)| {
+                        let e = *o + dir * *t;
+                        (lo.min(o.min(e)), hi.max(o.max(e)))
+                    },
+                );
+                self.shapes
+                    .iter()
+                    .filter(|(b, shape)| *b != target && shape.may_meet(lo, hi))
+                    .collect()
+            }
+            None => Vec::new(),
+        };
         for (k, o) in origins.chunks(4).enumerate() {
             // A short last chunk repeats its last ray in the spare lanes (each lane is cast on
             // its own).
@@ -560,12 +632,7 @@ impl Scene {
                         ],
                         body: std::array::from_fn(|j| normals[at(j)].map(|_| target)),
                     };
-                    self.cast4_over(
-                        self.shapes.iter().filter(|(b, _)| *b != target),
-                        four,
-                        [dir; 4],
-                        nearest,
-                    )
+                    self.cast4_over(others.iter().copied(), four, [dir; 4], nearest)
                 }
                 None => self.cast4_over(
                     self.shapes.iter(),
@@ -620,6 +687,20 @@ impl Scene {
     /// Whether `p` (base frame, mm) is inside any finger body.
     pub fn contains(&self, p: DVec3) -> bool {
         self.shapes.iter().any(|(_, shape)| shape.contains(p))
+    }
+
+    /// [`Scene::contains`] for points inside the box from `lo` to `hi` (base frame): the
+    /// same answers, from only the bodies whose bounds meet the box (a scanner's line of
+    /// heads lies near one or two).
+    pub fn containment_near(&self, lo: DVec3, hi: DVec3) -> Containment<'_> {
+        Containment {
+            shapes: self
+                .shapes
+                .iter()
+                .map(|(_, shape)| shape)
+                .filter(|shape| shape.may_contain_within(lo, hi))
+                .collect(),
+        }
     }
 
     /// Whether `p` is inside a finger body other than `body`.
@@ -852,6 +933,65 @@ mod tests {
         assert!(
             hits > rays / 2 && others > 100,
             "{rays} rays, {hits} hits, {others} others"
+        );
+    }
+
+    #[test]
+    fn containment_near_a_box_answers_as_the_whole_scene_inside_it() {
+        // paper.toml's as-built finger at three poses: boxes from a hundredth of a millimetre
+        // to 40 mm about random points over the finger, and points in each box (its corners
+        // among them). Each point is inside a body for the box's bodies exactly when it is
+        // for the whole scene; some boxes leave bodies out, and some points are inside.
+        let (s, mech, sweep) = paper_finger();
+        let links = Links::from_scenario(&s, 3);
+        let mut r = crate::rng::stream(9, "test/containment_near", 0);
+        let (mut points, mut inside, mut narrowed) = (0, 0, 0);
+        for pose in [0, 5, 10] {
+            let scene = Scene::with_links(&mech, &links, &sweep.poses[pose], Some(40.0));
+            let (flo, fhi) = scene
+                .axes
+                .iter()
+                .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), a| {
+                    (lo.min(a.start.min(a.end)), hi.max(a.start.max(a.end)))
+                });
+            for _ in 0..400 {
+                let c = DVec3::new(
+                    r.random_range(flo.x - 15.0..fhi.x + 15.0),
+                    r.random_range(flo.y - 15.0..fhi.y + 15.0),
+                    r.random_range(flo.z - 15.0..fhi.z + 15.0),
+                );
+                let half = DVec3::new(
+                    10f64.powf(r.random_range(-2.0..1.3)),
+                    10f64.powf(r.random_range(-2.0..1.3)),
+                    10f64.powf(r.random_range(-2.0..1.3)),
+                );
+                let (lo, hi) = (c - half, c + half);
+                let near = scene.containment_near(lo, hi);
+                narrowed += usize::from(near.shapes.len() < scene.shapes.len());
+                for k in 0..40 {
+                    let p = if k < 8 {
+                        DVec3::new(
+                            if k & 1 == 0 { lo.x } else { hi.x },
+                            if k & 2 == 0 { lo.y } else { hi.y },
+                            if k & 4 == 0 { lo.z } else { hi.z },
+                        )
+                    } else {
+                        DVec3::new(
+                            r.random_range(lo.x..=hi.x),
+                            r.random_range(lo.y..=hi.y),
+                            r.random_range(lo.z..=hi.z),
+                        )
+                    };
+                    let whole = scene.contains(p);
+                    assert_eq!(near.contains(p), whole, "pose {pose}, {p} in {lo}–{hi}");
+                    points += 1;
+                    inside += usize::from(whole);
+                }
+            }
+        }
+        assert!(
+            inside > points / 20 && narrowed > 600,
+            "{points} points, {inside} inside, {narrowed} boxes narrowed"
         );
     }
 
