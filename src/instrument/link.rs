@@ -272,13 +272,16 @@ impl LinkBody {
     /// The link's bounds, link frame (its hierarchy's root box): None for a mesh without
     /// triangles.
     pub(crate) fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        if self.bvh.triangles.is_empty() {
+            return None;
+        }
         self.bvh.nodes.first().map(|n| (n.lo, n.hi))
     }
 
     /// Whether `p` is inside the link's bounds (the scanners' test for a head inside a body).
     pub fn bounds_contain(&self, p: DVec3) -> bool {
-        let root = &self.bvh.nodes[0];
-        p.cmpge(root.lo).all() && p.cmple(root.hi).all()
+        self.bounds()
+            .is_some_and(|(lo, hi)| p.cmpge(lo).all() && p.cmple(hi).all())
     }
 
     pub fn triangles(&self) -> usize {

@@ -141,6 +141,12 @@ impl std::ops::Not for Mask4 {
 }
 
 impl Capped {
+    /// Whether the bounding sphere meets the box from `lo` to `hi` (1e-9 mm² of slack on the
+    /// squared distance, far above its rounding).
+    fn sphere_meets(&self, lo: DVec3, hi: DVec3) -> bool {
+        (self.centre.clamp(lo, hi) - self.centre).length_squared() <= self.bound2 + 1e-9
+    }
+
     fn new(start: DVec3, end: DVec3, radius: f64) -> Capped {
         let d = end - start;
         let half = 0.5 * d.length();
@@ -278,15 +284,12 @@ enum Shape {
 }
 
 impl Shape {
-    /// Whether the body could meet anything inside the box from `lo` to `hi` (base frame):
-    /// the cylinder's bounding sphere, or the mesh's bounds in its link frame, meets the box
-    /// (a nanometre's slack).
+    /// Whether the body could meet anything inside the box from `lo` to `hi` (base frame, its
+    /// sides finite): the cylinder's bounding sphere, or the mesh's bounds in its link frame
+    /// (a nanometre's slack), meets the box.
     fn may_meet(&self, lo: DVec3, hi: DVec3) -> bool {
         match self {
-            Shape::Cylinder(c) => {
-                let gap = (c.centre.clamp(lo, hi) - c.centre).length_squared();
-                gap <= c.bound2 + 1e-9
-            }
+            Shape::Cylinder(c) => c.sphere_meets(lo, hi),
             Shape::Mesh { body, frame, .. } => {
                 let Some((blo, bhi)) = body.bounds() else {
                     return false;
@@ -310,11 +313,9 @@ impl Shape {
     /// [`Shape::contains`]: the box meets the cylinder's bounding sphere, or for a mesh its
     /// nominal cylinder's or its bounds.
     fn may_contain_within(&self, lo: DVec3, hi: DVec3) -> bool {
-        let sphere =
-            |c: &Capped| (c.centre.clamp(lo, hi) - c.centre).length_squared() <= c.bound2 + 1e-9;
         match self {
-            Shape::Cylinder(c) => sphere(c),
-            Shape::Mesh { nominal, .. } => sphere(nominal) || self.may_meet(lo, hi),
+            Shape::Cylinder(c) => c.sphere_meets(lo, hi),
+            Shape::Mesh { nominal, .. } => nominal.sphere_meets(lo, hi) || self.may_meet(lo, hi),
         }
     }
 
@@ -598,7 +599,8 @@ impl Scene {
         });
         // The other bodies that a ray of the line could meet short of its limit: those whose
         // bounds meet the box of the rays from their origins to their limits (most lines lie
-        // far from the neighbouring links and the base).
+        // far from the neighbouring links and the base); every other body where a limit is
+        // infinite.
         let others: Vec<&(Body, Shape)> = match &section {
             Some((best, _)) => {
                 let (lo, hi) = origins.iter().zip(best).fold(
@@ -608,9 +610,10 @@ impl Scene {
                         (lo.min(o.min(e)), hi.max(o.max(e)))
                     },
                 );
+                let bounded = lo.is_finite() && hi.is_finite();
                 self.shapes
                     .iter()
-                    .filter(|(b, shape)| *b != target && shape.may_meet(lo, hi))
+                    .filter(|(b, shape)| *b != target && (!bounded || shape.may_meet(lo, hi)))
                     .collect()
             }
             None => Vec::new(),
@@ -905,11 +908,15 @@ mod tests {
                             .map(|i| ax.start + a * along + n * 40.0 + t * ((i - 50) as f64 * 0.2))
                             .filter(|o| !scene.contains(*o))
                             .collect();
+                        // Every fourth line without a limit (regression: a ray of infinite
+                        // limit made the box of the line's rays NaN in a link's frame, and the
+                        // neighbours were left out).
+                        let reach = if line % 4 == 3 { f64::INFINITY } else { 80.0 };
                         let mut cut = Vec::new();
-                        let how = scene.cast_line(Body::phalanx(j), &origins, -n, 80.0, &mut cut);
+                        let how = scene.cast_line(Body::phalanx(j), &origins, -n, reach, &mut cut);
                         assert_eq!(how, LineCast::Cut);
                         let mut walked = Vec::new();
-                        scene.cast_all(&origins, &vec![-n; origins.len()], 80.0, &mut walked);
+                        scene.cast_all(&origins, &vec![-n; origins.len()], reach, &mut walked);
                         assert_eq!(cut.len(), origins.len());
                         for (c, w) in cut.iter().zip(&walked) {
                             rays += 1;
@@ -938,14 +945,15 @@ mod tests {
 
     #[test]
     fn containment_near_a_box_answers_as_the_whole_scene_inside_it() {
-        // paper.toml's as-built finger at three poses: boxes from a hundredth of a millimetre
-        // to 40 mm about random points over the finger, and points in each box (its corners
-        // among them). Each point is inside a body for the box's bodies exactly when it is
-        // for the whole scene; some boxes leave bodies out, and some points are inside.
+        // paper.toml's as-built finger at three poses: boxes of half-sizes from a hundredth of
+        // a millimetre to 20 mm about random points over the finger, and points in each box
+        // (its corners among them). Each point is inside a body for the box's bodies exactly
+        // when it is for the whole scene; some boxes leave bodies out, some points are
+        // inside, and some of those only by a mesh's bounds (outside its nominal cylinder).
         let (s, mech, sweep) = paper_finger();
         let links = Links::from_scenario(&s, 3);
         let mut r = crate::rng::stream(9, "test/containment_near", 0);
-        let (mut points, mut inside, mut narrowed) = (0, 0, 0);
+        let (mut points, mut inside, mut narrowed, mut by_bounds) = (0, 0, 0, 0);
         for pose in [0, 5, 10] {
             let scene = Scene::with_links(&mech, &links, &sweep.poses[pose], Some(40.0));
             let (flo, fhi) = scene
@@ -986,12 +994,18 @@ mod tests {
                     assert_eq!(near.contains(p), whole, "pose {pose}, {p} in {lo}–{hi}");
                     points += 1;
                     inside += usize::from(whole);
+                    let nominal = scene.shapes.iter().any(|(_, shape)| match shape {
+                        Shape::Cylinder(c) => c.contains(p),
+                        Shape::Mesh { nominal, .. } => nominal.contains(p),
+                    });
+                    by_bounds += usize::from(whole && !nominal);
                 }
             }
         }
         assert!(
-            inside > points / 20 && narrowed > 600,
-            "{points} points, {inside} inside, {narrowed} boxes narrowed"
+            inside > points / 20 && narrowed > 600 && by_bounds > 20,
+            "{points} points, {inside} inside ({by_bounds} by bounds alone), {narrowed} boxes \
+             narrowed"
         );
     }
 
