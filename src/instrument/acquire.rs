@@ -109,6 +109,10 @@ fn scan_poses<T: Send>(
     poses
         .unwrap_or(&all)
         .par_iter()
+        // One task a pose: a pose takes tens of milliseconds, and a thread left with a run of
+        // them at the end of a sweep would keep the others idle (rayon splits a slice into a
+        // few runs, and a run being walked cannot be stolen).
+        .with_max_len(1)
         .map(|&k| {
             let pose = truth
                 .poses

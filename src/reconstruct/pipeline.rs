@@ -121,7 +121,12 @@ impl<'a> Pipeline<'a> {
     /// Every pose of a sweep, in sweep order (the first that reconstructs is the proximal
     /// reference).
     pub fn sweep(&self, clouds: &[PoseCloud]) -> SweepReconstruction {
-        let poses: Vec<PoseReconstruction> = clouds.par_iter().map(|c| self.pose(c)).collect();
+        // One task a pose, so that no thread is left with a run of them while another idles.
+        let poses: Vec<PoseReconstruction> = clouds
+            .par_iter()
+            .with_max_len(1)
+            .map(|c| self.pose(c))
+            .collect();
         let fits: Vec<Option<&FingerFit>> = poses.iter().map(|p| p.fit.as_ref().ok()).collect();
         let angles = sweep_angles(&fits);
         SweepReconstruction { poses, angles }

@@ -90,6 +90,7 @@ pub fn acquire_each(
     let (scanned, mountings) = rayon::join(scanned, || {
         Phalanx::ALL
             .par_iter()
+            .with_max_len(1)
             .map(|&p| mounting_sweeps(s, seed, p))
             .collect::<Result<Vec<_>, _>>()
     });

@@ -338,6 +338,7 @@ fn external_scanner(
     let clouds: &[PoseCloud] = &acquired.clouds;
     let results: Vec<_> = clouds
         .par_iter()
+        .with_max_len(1)
         .enumerate()
         .map(|(k, c)| ext.pose(c, k, &geometry_path, dir.path()))
         .collect();

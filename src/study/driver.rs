@@ -153,6 +153,8 @@ fn run_batch(
 ) -> Result<Vec<TrialRecord>, StudyError> {
     indices
         .into_par_iter()
+        // One task a trial: no thread is left with a run of trials while another idles.
+        .with_max_len(1)
         .map(|i| {
             let r = trial(i);
             sink.record(&r)?;
