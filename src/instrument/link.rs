@@ -247,6 +247,12 @@ impl LinkBody {
         self.bvh.cast4(o, d, max)
     }
 
+    /// [`LinkBody::cast4`] with the rays (link frame) and answers in lanes: where each ray hits
+    /// (all bits set), its distance there, and the normal facing it (zero where it misses).
+    pub(crate) fn cast4_lanes(&self, rays: &Rays4, max: f64x4) -> (f64x4, f64x4, [f64x4; 3]) {
+        self.bvh.cast4_lanes(rays, max)
+    }
+
     /// The nearest hits of parallel rays along unit `dir` whose origins lie in order on one
     /// line in the plane x = `x`, link frame (a laser line across this link): each ray's
     /// normal facing it where it hits, its distance in `max` (each ray's limit, lowered to its
@@ -307,6 +313,40 @@ struct Tri {
     a: DVec3,
     e1: DVec3,
     e2: DVec3,
+}
+
+/// Four rays by coordinate, a ray a lane: how the four-ray casts take them.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Rays4 {
+    pub(crate) ox: f64x4,
+    pub(crate) oy: f64x4,
+    pub(crate) oz: f64x4,
+    pub(crate) dx: f64x4,
+    pub(crate) dy: f64x4,
+    pub(crate) dz: f64x4,
+}
+
+impl Rays4 {
+    pub(crate) fn new(o: &[DVec3; 4], d: &[DVec3; 4]) -> Rays4 {
+        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+        Rays4 {
+            ox: lane(&|k| o[k].x),
+            oy: lane(&|k| o[k].y),
+            oz: lane(&|k| o[k].z),
+            dx: lane(&|k| d[k].x),
+            dy: lane(&|k| d[k].y),
+            dz: lane(&|k| d[k].z),
+        }
+    }
+
+    /// Ray `k`'s direction.
+    fn dir(&self, k: usize) -> DVec3 {
+        DVec3::new(
+            self.dx.to_array()[k],
+            self.dy.to_array()[k],
+            self.dz.to_array()[k],
+        )
+    }
 }
 
 /// The triangles of a mesh under a binary hierarchy of boxes, split by the surface-area
@@ -611,14 +651,35 @@ impl Bvh {
     /// whatever the others do (a tie between two triangles at one distance, on a shared edge,
     /// goes to the one walked first).
     fn cast4(&self, o: &[DVec3; 4], d: &[DVec3; 4], max: [f64; 4]) -> [Option<(f64, DVec3)>; 4] {
-        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
-        let (ox, oy, oz) = (lane(&|k| o[k].x), lane(&|k| o[k].y), lane(&|k| o[k].z));
-        let (dx, dy, dz) = (lane(&|k| d[k].x), lane(&|k| d[k].y), lane(&|k| d[k].z));
+        let (hit, best, normal) = self.cast4_lanes(&Rays4::new(o, d), f64x4::new(max));
+        let hit = hit.to_bitmask();
+        let (best, normal) = (best.to_array(), normal.map(|n| n.to_array()));
+        std::array::from_fn(|k| {
+            (hit & (1 << k) != 0).then(|| {
+                (
+                    best[k],
+                    DVec3::new(normal[0][k], normal[1][k], normal[2][k]),
+                )
+            })
+        })
+    }
+
+    /// [`Bvh::cast4`] with the rays and answers in lanes: where each ray hits (all bits set),
+    /// its distance there, and the normal facing it (zero where it misses).
+    fn cast4_lanes(&self, rays: &Rays4, max: f64x4) -> (f64x4, f64x4, [f64x4; 3]) {
+        let Rays4 {
+            ox,
+            oy,
+            oz,
+            dx,
+            dy,
+            dz,
+        } = *rays;
         let one = f64x4::ONE;
         let (ix, iy, iz) = (one / dx, one / dy, one / dz);
         let zero = f64x4::ZERO;
         let inf = f64x4::splat(f64::INFINITY);
-        let mut best = f64x4::new(max);
+        let mut best = max;
         let mut hit = f64x4::splat(-1.0);
         // The distance at which each ray enters `n`'s box, or infinity where it misses.
         // (lo − o)·(1/d), not lo·(1/d) − o·(1/d): a ray with no component along an axis (every
@@ -646,7 +707,8 @@ impl Bvh {
         };
         // The children in the order the rays meet them: the lower half first where the first
         // ray runs up the split axis.
-        let ascending = [d[0].x >= 0.0, d[0].y >= 0.0, d[0].z >= 0.0];
+        let first = rays.dir(0);
+        let ascending = [first.x >= 0.0, first.y >= 0.0, first.z >= 0.0];
         let meets = |t: f64x4| t.simd_lt(inf).any();
         // Each entry keeps the distances at which its rays enter its box: by the time it is
         // popped the rays may all have hit something nearer, and then it is skipped.
@@ -726,14 +788,26 @@ impl Bvh {
                 top += 1;
             }
         }
-        let (best, hit) = (best.to_array(), hit.to_array());
-        std::array::from_fn(|k| {
-            (hit[k] >= 0.0).then(|| {
-                let t = &self.triangles[hit[k] as usize];
-                let n = t.e1.cross(t.e2).normalize();
-                (best[k], if n.dot(d[k]) > 0.0 { -n } else { n })
-            })
-        })
+        let found = hit.simd_ge(zero);
+        let hit = hit.to_array();
+        let normals: [DVec3; 4] = std::array::from_fn(|k| {
+            if hit[k] < 0.0 {
+                return DVec3::ZERO;
+            }
+            let t = &self.triangles[hit[k] as usize];
+            let n = t.e1.cross(t.e2).normalize();
+            if n.dot(rays.dir(k)) > 0.0 { -n } else { n }
+        });
+        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+        (
+            found,
+            best,
+            [
+                lane(&|k| normals[k].x),
+                lane(&|k| normals[k].y),
+                lane(&|k| normals[k].z),
+            ],
+        )
     }
 }
 
@@ -1183,11 +1257,71 @@ impl LinkFrame {
     pub fn dir_to_base(&self, d: DVec3) -> DVec3 {
         self.x * d.x + self.y * d.y + DVec3::Z * d.z
     }
+
+    /// [`LinkFrame::to_link`] of each ray's origin and [`LinkFrame::dir_to_link`] of its
+    /// direction, operation for operation (the same bits).
+    pub(crate) fn rays_to_link(&self, r: &Rays4) -> Rays4 {
+        let s = f64x4::splat;
+        let dot = |x: f64x4, y: f64x4, z: f64x4, v: DVec3| x * s(v.x) + y * s(v.y) + z * s(v.z);
+        let (px, py, pz) = (
+            r.ox - s(self.origin.x),
+            r.oy - s(self.origin.y),
+            r.oz - s(self.origin.z),
+        );
+        Rays4 {
+            ox: dot(px, py, pz, self.x),
+            oy: dot(px, py, pz, self.y),
+            oz: pz,
+            dx: dot(r.dx, r.dy, r.dz, self.x),
+            dy: dot(r.dx, r.dy, r.dz, self.y),
+            dz: r.dz,
+        }
+    }
+
+    /// [`LinkFrame::dir_to_base`] of each lane of `d`, operation for operation.
+    pub(crate) fn dirs_to_base(&self, d: [f64x4; 3]) -> [f64x4; 3] {
+        let s = f64x4::splat;
+        let (x, y, z) = (self.x.to_array(), self.y.to_array(), DVec3::Z.to_array());
+        std::array::from_fn(|c| d[0] * s(x[c]) + d[1] * s(y[c]) + d[2] * s(z[c]))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        #[test]
+        fn the_lane_transforms_give_the_scalar_ones_bits(
+            hinge in proptest::array::uniform3(-200.0f64..200.0),
+            axis in proptest::array::uniform3(-1.0f64..1.0),
+            o in proptest::array::uniform4(proptest::array::uniform3(-500.0f64..500.0)),
+            d in proptest::array::uniform4(proptest::array::uniform3(-1.0f64..1.0)),
+        ) {
+            let axis = DVec3::from_array(axis);
+            proptest::prop_assume!(axis.length() > 1e-3);
+            let frame = LinkFrame::new(DVec3::from_array(hinge), axis);
+            let (o, d) = (o.map(DVec3::from_array), d.map(DVec3::from_array));
+            let lanes = frame.rays_to_link(&Rays4::new(&o, &d));
+            let scalar = Rays4::new(&o.map(|p| frame.to_link(p)), &d.map(|v| frame.dir_to_link(v)));
+            for (a, b) in [
+                (lanes.ox, scalar.ox),
+                (lanes.oy, scalar.oy),
+                (lanes.oz, scalar.oz),
+                (lanes.dx, scalar.dx),
+                (lanes.dy, scalar.dy),
+                (lanes.dz, scalar.dz),
+            ] {
+                proptest::prop_assert_eq!(a.to_array().map(f64::to_bits), b.to_array().map(f64::to_bits));
+            }
+            let based = frame.dirs_to_base([lanes.dx, lanes.dy, lanes.dz]);
+            for k in 0..4 {
+                let one = frame.dir_to_base(lanes.dir(k));
+                let lane = DVec3::new(based[0].to_array()[k], based[1].to_array()[k], based[2].to_array()[k]);
+                proptest::prop_assert_eq!(lane.to_array().map(f64::to_bits), one.to_array().map(f64::to_bits));
+            }
+        }
+    }
 
     fn geometry(a: AsBuilt) -> PhalanxGeometry {
         PhalanxGeometry {

@@ -19,7 +19,7 @@ use wide::f64x4;
 
 use std::sync::Arc;
 
-use super::link::{LinkBody, LinkFrame, Links};
+use super::link::{LinkBody, LinkFrame, Links, Rays4};
 use crate::Phalanx;
 use crate::physics::{Mechanism, TruthPose};
 
@@ -111,16 +111,6 @@ impl Nearest4 {
             body: [None; 4],
         }
     }
-}
-
-/// Four rays, by coordinate.
-pub(crate) struct Rays4 {
-    ox: f64x4,
-    oy: f64x4,
-    oz: f64x4,
-    dx: f64x4,
-    dy: f64x4,
-    dz: f64x4,
 }
 
 /// The lane mask `m` as a value that `!` inverts (a mask's lanes are all ones or all zeros).
@@ -496,15 +486,7 @@ impl Scene {
         dirs: [DVec3; 4],
         nearest: Nearest4,
     ) -> [Option<Hit>; 4] {
-        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
-        let rays = Rays4 {
-            ox: lane(&|k| origins[k].x),
-            oy: lane(&|k| origins[k].y),
-            oz: lane(&|k| origins[k].z),
-            dx: lane(&|k| dirs[k].x),
-            dy: lane(&|k| dirs[k].y),
-            dz: lane(&|k| dirs[k].z),
-        };
+        let rays = Rays4::new(&origins, &dirs);
         let Nearest4 {
             mut limit,
             mut normal,
@@ -514,22 +496,8 @@ impl Scene {
             let (hit, t, n) = match shape {
                 Shape::Cylinder(c) => c.cast4(&rays, limit),
                 Shape::Mesh { body, frame, .. } => {
-                    let o = origins.map(|p| frame.to_link(p));
-                    let d = dirs.map(|v| frame.dir_to_link(v));
-                    let one = body
-                        .cast4(&o, &d, limit.to_array())
-                        .map(|h| h.map(|(t, n)| (t, frame.dir_to_base(n))));
-                    let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
-                    let all = f64::from_bits(u64::MAX);
-                    (
-                        lane(&|k| if one[k].is_some() { all } else { 0.0 }),
-                        lane(&|k| one[k].map_or(0.0, |h| h.0)),
-                        [
-                            lane(&|k| one[k].map_or(0.0, |h| h.1.x)),
-                            lane(&|k| one[k].map_or(0.0, |h| h.1.y)),
-                            lane(&|k| one[k].map_or(0.0, |h| h.1.z)),
-                        ],
-                    )
+                    let (hit, t, n) = body.cast4_lanes(&frame.rays_to_link(&rays), limit);
+                    (hit, t, frame.dirs_to_base(n))
                 }
             };
             if !hit.any() {
