@@ -237,18 +237,9 @@ impl LinkBody {
         self.bvh.cast(o, d, max)
     }
 
-    /// [`LinkBody::cast`] for four rays at once (each its own `max`).
-    pub fn cast4(
-        &self,
-        o: &[DVec3; 4],
-        d: &[DVec3; 4],
-        max: [f64; 4],
-    ) -> [Option<(f64, DVec3)>; 4] {
-        self.bvh.cast4(o, d, max)
-    }
-
-    /// [`LinkBody::cast4`] with the rays (link frame) and answers in lanes: where each ray hits
-    /// (all bits set), its distance there, and the normal facing it (zero where it misses).
+    /// [`LinkBody::cast`] for four rays at once, each its own `max`, rays (link frame) and
+    /// answers in lanes: where each ray hits (all bits set), its distance there (its `max`
+    /// where it misses), and the normal facing it (zero where it misses).
     pub(crate) fn cast4_lanes(&self, rays: &Rays4, max: f64x4) -> (f64x4, f64x4, [f64x4; 3]) {
         self.bvh.cast4_lanes(rays, max)
     }
@@ -665,7 +656,8 @@ impl Bvh {
     }
 
     /// [`Bvh::cast4`] with the rays and answers in lanes: where each ray hits (all bits set),
-    /// its distance there, and the normal facing it (zero where it misses).
+    /// its distance there (its `max` where it misses), and the normal facing it (zero where it
+    /// misses).
     fn cast4_lanes(&self, rays: &Rays4, max: f64x4) -> (f64x4, f64x4, [f64x4; 3]) {
         let Rays4 {
             ox,
