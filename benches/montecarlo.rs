@@ -1,6 +1,8 @@
-//! Monte-Carlo throughput on paper.toml: trials per minute on 1 and 2 threads (targets ≥ 120
-//! per minute on 2 cores, ≥ 1.8× from 1 to 2 threads). Criterion reports trials per second
-//! (elements/s); × 60 for per minute.
+//! Monte-Carlo throughput on paper.toml: trials per minute on 1 and 2 threads (targets: ≥ 100
+//! per minute on 2 cores for the as-built finger, issue 23; ≥ 1.8× from 1 to 2 threads, issue
+//! 3). Criterion reports trials per second (elements/s); × 60 for per minute. Four trials an
+//! iteration, so a core may idle while the longest ends (`digitus montecarlo` gives more trials
+//! a minute beyond its fixed costs; docs/performance.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
