@@ -317,16 +317,21 @@ pub(crate) struct Rays4 {
     pub(crate) dz: f64x4,
 }
 
+/// Four vectors by coordinate: x, y and z each in a lane a vector.
+pub(crate) fn by_coordinate(v: &[DVec3; 4]) -> [f64x4; 3] {
+    std::array::from_fn(|c| f64x4::new(v.map(|p| p[c])))
+}
+
 impl Rays4 {
     pub(crate) fn new(o: &[DVec3; 4], d: &[DVec3; 4]) -> Rays4 {
-        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
+        let ([ox, oy, oz], [dx, dy, dz]) = (by_coordinate(o), by_coordinate(d));
         Rays4 {
-            ox: lane(&|k| o[k].x),
-            oy: lane(&|k| o[k].y),
-            oz: lane(&|k| o[k].z),
-            dx: lane(&|k| d[k].x),
-            dy: lane(&|k| d[k].y),
-            dz: lane(&|k| d[k].z),
+            ox,
+            oy,
+            oz,
+            dx,
+            dy,
+            dz,
         }
     }
 
@@ -790,16 +795,7 @@ impl Bvh {
             let n = t.e1.cross(t.e2).normalize();
             if n.dot(rays.dir(k)) > 0.0 { -n } else { n }
         });
-        let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
-        (
-            found,
-            best,
-            [
-                lane(&|k| normals[k].x),
-                lane(&|k| normals[k].y),
-                lane(&|k| normals[k].z),
-            ],
-        )
+        (found, best, by_coordinate(&normals))
     }
 }
 

@@ -19,7 +19,7 @@ use wide::f64x4;
 
 use std::sync::Arc;
 
-use super::link::{LinkBody, LinkFrame, Links, Rays4};
+use super::link::{LinkBody, LinkFrame, Links, Rays4, by_coordinate};
 use crate::Phalanx;
 use crate::physics::{Mechanism, TruthPose};
 
@@ -593,14 +593,11 @@ impl Scene {
             let four = std::array::from_fn(|j| origins[at(j)]);
             let hits = match &section {
                 Some((best, normals)) => {
-                    let lane = |f: &dyn Fn(usize) -> f64| f64x4::new(std::array::from_fn(f));
                     let nearest = Nearest4 {
-                        limit: lane(&|j| best[at(j)]),
-                        normal: [
-                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.x)),
-                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.y)),
-                            lane(&|j| normals[at(j)].map_or(0.0, |n| n.z)),
-                        ],
+                        limit: f64x4::new(std::array::from_fn(|j| best[at(j)])),
+                        normal: by_coordinate(&std::array::from_fn(|j| {
+                            normals[at(j)].unwrap_or(DVec3::ZERO)
+                        })),
                         body: std::array::from_fn(|j| normals[at(j)].map(|_| target)),
                     };
                     self.cast4_over(others.iter().copied(), four, [dir; 4], nearest)
